@@ -1,0 +1,16 @@
+//! hri-common: everything the actor and the learner share, and nothing that opens a socket.
+//!
+//! - [`interaction`]: actions, events, states and steps: the vocabulary of the paper.
+//! - [`model`]: the paper's networks in candle (Pnet, the dual-stream Qnet), the
+//!   im2col convolution and the max-pool they are built from, greedy fusion, and
+//!   safetensors weights with stable names.
+//! - [`reward`]: the reward function g (strict / neutral / kind / custom tables)
+//!   and the direct reward of the Qnet_d baseline.
+//! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
+
+pub mod dataset;
+pub mod interaction;
+pub mod model;
+pub mod reward;
+
+pub use interaction::{Action, Events, State, Step, FRAMES_PER_STATE, NUM_ACTIONS, NUM_EVENTS};

@@ -1,0 +1,154 @@
+//! `hri-learner`: the learner's commands. Parses arguments and calls the library.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use hri_common::reward::{RewardMode, RewardTable};
+use hri_learner::offline::{train_offline, OfflineRun};
+use hri_learner::TrainConfig;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "hri-learner", version, about = "The central learner of the HRI fleet")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train Pnet and Qnet offline on a dataset folder (Algorithm 1's learning phase,
+    /// one checkpoint per episode).
+    TrainOffline(TrainOfflineArgs),
+    /// Print the default training configuration as TOML (a starting point for --config).
+    DefaultConfig,
+}
+
+#[derive(Args)]
+struct TrainOfflineArgs {
+    /// Dataset folder (see docs/dataset-format.md).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Output folder for checkpoints.
+    #[arg(long)]
+    out: PathBuf,
+    /// Train until this many episodes are done (the paper: 14).
+    #[arg(long, default_value_t = 14)]
+    episodes: u64,
+    /// TOML file with training settings (keys of `hri-learner default-config`);
+    /// flags below override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Reward: neutral, strict, kind (intrinsic, Table 4) or direct (Qnet_d).
+    #[arg(long)]
+    reward: Option<String>,
+    /// Neutral table with this #C=0 penalty instead (the sweep 0, 0.1, 0.2, 0.5, 1).
+    #[arg(long, conflicts_with = "reward")]
+    penalty: Option<f32>,
+    /// Seed of the initial weights and of the sampling.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Minibuffer size |B| (the paper: 2000).
+    #[arg(long)]
+    minibuffer: Option<usize>,
+    /// Replays per episode n (the paper: 10).
+    #[arg(long)]
+    replays: Option<usize>,
+    /// Continue from the newest checkpoint in --out.
+    #[arg(long)]
+    resume: bool,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .init();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::DefaultConfig => {
+            print!("{}", toml::to_string_pretty(&TrainConfig::default())?);
+            Ok(())
+        }
+        Command::TrainOffline(args) => train(args),
+    }
+}
+
+fn train(args: TrainOfflineArgs) -> Result<()> {
+    let mut config = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("failed to read {}", path.display()))?;
+            toml::from_str::<TrainConfig>(&text).with_context(|| format!("invalid configuration {}", path.display()))?
+        }
+        None => TrainConfig::default(),
+    };
+    // The frame size is the dataset's, unless a config file says otherwise (then they must agree).
+    let manifest = hri_common::dataset::DatasetReader::open(&args.dataset)
+        .with_context(|| format!("failed to open dataset {}", args.dataset.display()))?
+        .manifest()
+        .clone();
+    if args.config.is_none() {
+        config.frame_size = manifest.frame_size;
+    }
+    if let Some(name) = &args.reward {
+        config.reward = match name.as_str() {
+            "direct" => RewardMode::Direct,
+            other => match RewardTable::named(other) {
+                Some(table) => RewardMode::Intrinsic { table },
+                None => bail!("unknown --reward {other:?}: expected neutral, strict, kind or direct"),
+            },
+        };
+    }
+    if let Some(p) = args.penalty {
+        config.reward = RewardMode::Intrinsic { table: RewardTable::neutral_with_penalty(p) };
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(b) = args.minibuffer {
+        config.minibuffer_size = b;
+    }
+    if let Some(n) = args.replays {
+        config.replays_per_episode = n;
+    }
+    config.validate()?;
+    let run = OfflineRun { dataset: args.dataset, out: args.out, episodes: args.episodes, config, resume: args.resume };
+    let outcome = train_offline(&run)?;
+
+    println!("trained on {} steps; checkpoints in {}", outcome.steps_in_memory, run.out.display());
+    if let Some(e) = outcome.resumed_from {
+        println!("resumed after episode {e}");
+    }
+    println!(
+        "{:>7} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
+        "episode", "transitions", "pnet loss", "pnet acc", "td gray", "td depth", "reward", "seconds"
+    );
+    for s in &outcome.history {
+        let opt = |v: Option<f32>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
+        println!(
+            "{:>7} {:>11} {:>9} {:>9} {:>9.4} {:>9.4} {:>9.4} {:>8.1}",
+            s.episode,
+            s.transitions,
+            opt(s.pnet_loss),
+            opt(s.pnet_accuracy_all),
+            s.mean_abs_td_error[0],
+            s.mean_abs_td_error[1],
+            s.mean_reward,
+            s.seconds
+        );
+    }
+    if let Some(c) = outcome.checkpoint {
+        println!("latest checkpoint: {}", c.display());
+    }
+    Ok(())
+}

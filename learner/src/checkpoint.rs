@@ -1,0 +1,192 @@
+//! Checkpoints: everything needed to continue training exactly where it stopped.
+//!
+//! ```text
+//! OUT/
+//! ├── latest                      name of the newest complete checkpoint
+//! └── checkpoints/
+//!     └── episode-0003/
+//!         ├── pnet.safetensors        Pnet (the weights format of hri_common::model::weights)
+//!         ├── qnet.safetensors        the learning Qnet, version = episodes done
+//!         ├── qnet_target.safetensors the target Qnet
+//!         ├── optimiser.safetensors   RMSprop accumulators, `gray/g/...`, `depth/g2/...`
+//!         └── trainer.json            progress counters, configuration, per-episode statistics
+//! ```
+//!
+//! A checkpoint is written into a temporary folder and renamed into place, and
+//! `latest` is replaced afterwards, so a crash at any point leaves the previous
+//! checkpoint usable.
+
+use crate::backend::BackendState;
+use crate::config::TrainConfig;
+use crate::error::{LearnerError, Result};
+use crate::stats::EpisodeStats;
+use crate::trainer::TrainerProgress;
+use hri_common::model::weights::{
+    decode_tensors, encode_tensors, load_weights, save_weights, sync_dir, write_atomically,
+};
+use hri_common::model::{NetKind, WeightsMeta};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+const LATEST_FILE: &str = "latest";
+const CHECKPOINTS_DIR: &str = "checkpoints";
+const TRAINER_FILE: &str = "trainer.json";
+const OPTIMISER_FILE: &str = "optimiser.safetensors";
+pub const PNET_FILE: &str = "pnet.safetensors";
+pub const QNET_FILE: &str = "qnet.safetensors";
+pub const QNET_TARGET_FILE: &str = "qnet_target.safetensors";
+const FORMAT: &str = "hri-checkpoint";
+const FORMAT_VERSION: u32 = 1;
+
+/// One checkpoint in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    pub backend: String,
+    pub progress: TrainerProgress,
+    pub config: TrainConfig,
+    pub history: Vec<EpisodeStats>,
+    pub state: BackendState,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TrainerFile {
+    format: String,
+    format_version: u32,
+    backend: String,
+    progress: TrainerProgress,
+    config: TrainConfig,
+    history: Vec<EpisodeStats>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LearnerError + '_ {
+    move |source| LearnerError::Io { path: path.to_path_buf(), source }
+}
+
+fn bad(path: &Path, reason: impl Into<String>) -> LearnerError {
+    LearnerError::Checkpoint { path: path.to_path_buf(), reason: reason.into() }
+}
+
+/// Writes `ckpt` under `out` as `checkpoints/episode-NNNN` and points `latest` at it.
+pub fn save_checkpoint(out: &Path, ckpt: &Checkpoint) -> Result<PathBuf> {
+    let name = format!("episode-{:04}", ckpt.progress.episodes_done);
+    let root = out.join(CHECKPOINTS_DIR);
+    std::fs::create_dir_all(&root).map_err(io(&root))?;
+    let tmp = root.join(format!("{name}.partial"));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+
+    let frame_size = ckpt.config.frame_size;
+    let version = ckpt.progress.episodes_done;
+    save_weights(&tmp.join(PNET_FILE), WeightsMeta { net: NetKind::Pnet, version, frame_size }, &ckpt.state.pnet)?;
+    save_weights(&tmp.join(QNET_FILE), WeightsMeta { net: NetKind::Qnet, version, frame_size }, &ckpt.state.qnet)?;
+    save_weights(
+        &tmp.join(QNET_TARGET_FILE),
+        WeightsMeta { net: NetKind::Qnet, version, frame_size },
+        &ckpt.state.qnet_target,
+    )?;
+    let meta = BTreeMap::from([("format".to_string(), "hri-optimiser".to_string())]);
+    write_atomically(&tmp.join(OPTIMISER_FILE), &encode_tensors(meta, &ckpt.state.optimiser)?)?;
+    let trainer = TrainerFile {
+        format: FORMAT.into(),
+        format_version: FORMAT_VERSION,
+        backend: ckpt.backend.clone(),
+        progress: ckpt.progress,
+        config: ckpt.config.clone(),
+        history: ckpt.history.clone(),
+    };
+    let json =
+        serde_json::to_vec_pretty(&trainer).map_err(|e| bad(&tmp, format!("cannot encode {TRAINER_FILE}: {e}")))?;
+    write_atomically(&tmp.join(TRAINER_FILE), &json)?;
+
+    // A checkpoint of the same episode from an earlier run is moved aside, not
+    // deleted, until `latest` no longer names it.
+    let dir = root.join(&name);
+    let old = root.join(format!("{name}.old"));
+    if dir.exists() {
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+        std::fs::rename(&dir, &old).map_err(io(&dir))?;
+    }
+    std::fs::rename(&tmp, &dir).map_err(io(&dir))?;
+    sync_dir(&root)?;
+    write_atomically(&out.join(LATEST_FILE), format!("{CHECKPOINTS_DIR}/{name}\n").as_bytes())?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(io(&old))?;
+    }
+    Ok(dir)
+}
+
+/// Whether `out` holds a checkpoint pointer at all (without reading it).
+pub fn has_checkpoint(out: &Path) -> bool {
+    out.join(LATEST_FILE).exists()
+}
+
+/// The newest complete checkpoint under `out`, or `None` when there is none yet.
+pub fn load_latest(out: &Path) -> Result<Option<Checkpoint>> {
+    let latest = out.join(LATEST_FILE);
+    if !latest.exists() {
+        return Ok(None);
+    }
+    let rel = std::fs::read_to_string(&latest).map_err(io(&latest))?;
+    load_checkpoint(&out.join(rel.trim())).map(Some)
+}
+
+/// Reads one checkpoint folder, checking every file.
+pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
+    let trainer_path = dir.join(TRAINER_FILE);
+    let bytes = std::fs::read(&trainer_path).map_err(io(&trainer_path))?;
+    let t: TrainerFile =
+        serde_json::from_slice(&bytes).map_err(|e| bad(&trainer_path, format!("not a trainer file: {e}")))?;
+    if t.format != FORMAT || t.format_version != FORMAT_VERSION {
+        return Err(bad(
+            &trainer_path,
+            format!("format {:?} v{}, expected {FORMAT:?} v{FORMAT_VERSION}", t.format, t.format_version),
+        ));
+    }
+    let net = |file: &str, kind: NetKind| -> Result<_> {
+        let (meta, tensors) = load_weights(&dir.join(file))?;
+        if meta.net != kind || meta.frame_size != t.config.frame_size || meta.version != t.progress.episodes_done {
+            return Err(bad(
+                &dir.join(file),
+                format!(
+                    "holds {} v{} at frame size {}, expected {} v{} at {}",
+                    meta.net.name(),
+                    meta.version,
+                    meta.frame_size,
+                    kind.name(),
+                    t.progress.episodes_done,
+                    t.config.frame_size
+                ),
+            ));
+        }
+        Ok(tensors)
+    };
+    if t.history.len() as u64 != t.progress.episodes_done {
+        return Err(bad(
+            &trainer_path,
+            format!("holds {} episode statistics for {} episodes done", t.history.len(), t.progress.episodes_done),
+        ));
+    }
+    let opt_path = dir.join(OPTIMISER_FILE);
+    let opt_bytes = std::fs::read(&opt_path).map_err(io(&opt_path))?;
+    let (opt_meta, optimiser) = decode_tensors(&opt_bytes, &opt_path.display().to_string())?;
+    if opt_meta.get("format").map(String::as_str) != Some("hri-optimiser") {
+        return Err(bad(&opt_path, "not an optimiser state file (metadata format is not \"hri-optimiser\")"));
+    }
+    Ok(Checkpoint {
+        state: BackendState {
+            pnet: net(PNET_FILE, NetKind::Pnet)?,
+            qnet: net(QNET_FILE, NetKind::Qnet)?,
+            qnet_target: net(QNET_TARGET_FILE, NetKind::Qnet)?,
+            optimiser,
+        },
+        backend: t.backend,
+        progress: t.progress,
+        config: t.config,
+        history: t.history,
+    })
+}

@@ -1,0 +1,159 @@
+//! The learning phase's settings, with the paper's values as defaults (DESIGN section 2).
+
+use crate::error::{LearnerError, Result};
+use hri_common::model::{TrunkDims, PAPER_FRAME_SIZE};
+use hri_common::reward::RewardMode;
+use serde::{Deserialize, Serialize};
+
+/// Frames larger than this are refused: 16 frames of 1024x1024 f32 are 64 MiB per
+/// state, beyond what a minibatch of this learner can hold on a small machine.
+pub const MAX_FRAME_SIZE: usize = 1024;
+
+/// DQN's centred RMSprop, as in MDQN's `NeuralQLearner.lua`:
+/// `g = ρ g + (1-ρ) Δ`, `g2 = ρ g2 + (1-ρ) Δ²`, `θ -= lr Δ / sqrt(g2 - g² + ε)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RmsPropConfig {
+    pub lr: f64,
+    /// ρ (0.95).
+    pub decay: f64,
+    /// ε, inside the square root (0.01).
+    pub epsilon: f64,
+}
+
+impl Default for RmsPropConfig {
+    fn default() -> Self {
+        RmsPropConfig { lr: 0.00025, decay: 0.95, epsilon: 0.01 }
+    }
+}
+
+/// Everything Algorithm 1's learning phase needs to know.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Side of the square frames (198 in the paper).
+    pub frame_size: usize,
+    /// n: minibuffers per episode (10).
+    pub replays_per_episode: usize,
+    /// |B|: transitions sampled from M per replay, without replacement (2000).
+    pub minibuffer_size: usize,
+    /// |m|: transitions per SGD step (25).
+    pub minibatch_size: usize,
+    /// γ (0.9).
+    pub gamma: f32,
+    /// Pnet's plain SGD learning rate (0.00025), on the BCE averaged over batch and events.
+    pub pnet_lr: f64,
+    /// Qnet's optimiser, one per stream.
+    pub qnet_rmsprop: RmsPropConfig,
+    /// TD errors are clipped to [-td_clip, td_clip] (1).
+    pub td_clip: f32,
+    /// C: the target nets are synced after every C episodes (1).
+    pub target_sync_every: u64,
+    /// Intrinsic (a reward table) or direct reward.
+    pub reward: RewardMode,
+    /// Seeds the initial weights and every episode's sampling.
+    pub seed: u64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            frame_size: PAPER_FRAME_SIZE,
+            replays_per_episode: 10,
+            minibuffer_size: 2000,
+            minibatch_size: 25,
+            gamma: 0.9,
+            pnet_lr: 0.00025,
+            qnet_rmsprop: RmsPropConfig::default(),
+            td_clip: 1.0,
+            target_sync_every: 1,
+            reward: RewardMode::default(),
+            seed: 0,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Refuses settings the learning phase cannot run with, naming the setting.
+    pub fn validate(&self) -> Result<()> {
+        TrunkDims::new(self.frame_size)?;
+        if self.frame_size > MAX_FRAME_SIZE {
+            return Err(LearnerError::Config(format!(
+                "frame_size {} is larger than the supported {MAX_FRAME_SIZE}",
+                self.frame_size
+            )));
+        }
+        if let RewardMode::Intrinsic { table } = &self.reward {
+            if table.by_correct.iter().any(|r| !r.is_finite()) {
+                return Err(LearnerError::Config(format!(
+                    "reward table values must be finite, got {:?}",
+                    table.by_correct
+                )));
+            }
+        }
+        if !self.gamma.is_finite() {
+            return Err(LearnerError::Config("gamma must be finite".into()));
+        }
+        let bad = |msg: String| Err(LearnerError::Config(msg));
+        if self.replays_per_episode == 0 {
+            return bad("replays_per_episode must be at least 1".into());
+        }
+        if self.minibatch_size == 0 || self.minibuffer_size < self.minibatch_size {
+            return bad(format!(
+                "minibatch_size ({}) must be at least 1 and at most minibuffer_size ({})",
+                self.minibatch_size, self.minibuffer_size
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad(format!("gamma must be in [0, 1], got {}", self.gamma));
+        }
+        if self.target_sync_every == 0 {
+            return bad("target_sync_every must be at least 1".into());
+        }
+        if !(self.td_clip > 0.0) {
+            return bad(format!("td_clip must be positive, got {}", self.td_clip));
+        }
+        if !(self.pnet_lr > 0.0 && self.qnet_rmsprop.lr > 0.0 && self.qnet_rmsprop.epsilon > 0.0) {
+            return bad("learning rates and the RMSprop epsilon must be positive".into());
+        }
+        if !(0.0..1.0).contains(&self.qnet_rmsprop.decay) {
+            return bad(format!("qnet_rmsprop.decay must be in [0, 1), got {}", self.qnet_rmsprop.decay));
+        }
+        Ok(())
+    }
+
+    /// Transition updates per model per episode: n x |B| (20,000 in the paper).
+    pub fn transitions_per_episode(&self) -> usize {
+        self.replays_per_episode * self.minibuffer_size
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let c = TrainConfig::default();
+        assert_eq!((c.replays_per_episode, c.minibuffer_size, c.minibatch_size), (10, 2000, 25));
+        assert_eq!((c.gamma, c.pnet_lr, c.td_clip, c.target_sync_every), (0.9, 0.00025, 1.0, 1));
+        assert_eq!(c.qnet_rmsprop, RmsPropConfig { lr: 0.00025, decay: 0.95, epsilon: 0.01 });
+        assert_eq!(c.transitions_per_episode(), 20_000);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let c = TrainConfig { minibatch_size: 0, ..Default::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("minibatch_size"));
+        let c = TrainConfig { frame_size: 64, ..Default::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("smallest size that works is 100"));
+        let c = TrainConfig {
+            reward: RewardMode::Intrinsic { table: hri_common::reward::RewardTable::neutral_with_penalty(f32::NAN) },
+            ..Default::default()
+        };
+        assert!(c.validate().unwrap_err().to_string().contains("finite"));
+        let c: std::result::Result<TrainConfig, _> = serde_json::from_str(r#"{"gama": 0.9}"#);
+        assert!(c.unwrap_err().to_string().contains("gama"));
+    }
+}

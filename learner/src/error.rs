@@ -1,0 +1,29 @@
+//! Errors of the learner library.
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerError {
+    #[error(transparent)]
+    Model(#[from] hri_common::model::ModelError),
+
+    #[error("tensor computation failed: {0}")]
+    Candle(#[from] candle_core::Error),
+
+    #[error(transparent)]
+    Dataset(#[from] hri_common::dataset::DatasetError),
+
+    #[error("replay memory: {0}")]
+    Replay(String),
+
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+
+    #[error("cannot access {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+
+    #[error("invalid training configuration: {0}")]
+    Config(String),
+}
+
+pub type Result<T, E = LearnerError> = std::result::Result<T, E>;

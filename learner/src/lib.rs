@@ -1,0 +1,24 @@
+//! hri-learner: the central learner of the fleet.
+//!
+//! - [`config`]: the learning phase's settings, the paper's values by default;
+//! - [`replay_memory`]: replay memory M as a trait, and the in-memory implementation;
+//! - [`backend`]: the narrow seam to a tensor library (forward, backward,
+//!   optimiser steps, weight import/export), and the candle backend;
+//! - [`trainer`]: Algorithm 1's learning phase, written once over any backend;
+//! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
+//! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder.
+//!
+//! The binary `hri-learner` (in `src/bin`) only parses arguments and calls [`offline`].
+
+pub mod backend;
+pub mod bellman;
+pub mod checkpoint;
+pub mod config;
+pub mod error;
+pub mod offline;
+pub mod replay_memory;
+pub mod stats;
+pub mod trainer;
+
+pub use config::{RmsPropConfig, TrainConfig};
+pub use error::{LearnerError, Result};

@@ -1,0 +1,71 @@
+//! Helpers shared by the integration tests in `tests/integration/`.
+
+use hri_actor::ToyScene;
+use hri_common::model::greedy::{greedy_action, GreedyMode};
+use hri_common::model::input::{frames_tensor, one_hot};
+use hri_common::model::{DualQnet, Modality, Pnet, Stream};
+use hri_common::reward::correct_predictions;
+use hri_common::{Action, Events, State, Step, NUM_EVENTS};
+use hri_learner::TrainConfig;
+use rand::SeedableRng;
+
+/// The smallest frame size the paper's network takes: keeps training tests fast.
+pub const TEST_FRAME_SIZE: usize = 100;
+
+/// Toy-scene steps under a random policy, with whether a person was in view.
+pub fn toy_steps(n: usize, episode_len: usize, seed: u64) -> (Vec<Step>, Vec<bool>) {
+    ToyScene::new(TEST_FRAME_SIZE, seed).record_random(n, episode_len)
+}
+
+/// A small configuration for tests: the paper's algorithm at a small scale.
+pub fn small_config(seed: u64) -> TrainConfig {
+    TrainConfig {
+        frame_size: TEST_FRAME_SIZE,
+        replays_per_episode: 1,
+        minibuffer_size: 50,
+        minibatch_size: 10,
+        seed,
+        ..TrainConfig::default()
+    }
+}
+
+/// Pnet's accuracy (all three events right) on `steps`, and the accuracy of
+/// always predicting the most frequent event triple of `steps`.
+pub fn pnet_accuracy_and_majority_baseline(pnet: &Pnet, steps: &[Step]) -> (f64, f64) {
+    let mut right = 0usize;
+    let mut counts = std::collections::HashMap::<[bool; NUM_EVENTS], usize>::new();
+    for chunk in steps.chunks(25) {
+        let states: Vec<&State> = chunk.iter().map(|s| &s.state).collect();
+        let actions: Vec<Action> = chunk.iter().map(|s| s.action).collect();
+        let gray = frames_tensor(&states, Modality::Gray).unwrap();
+        let p = pnet.probabilities(&gray, &one_hot(&actions).unwrap()).unwrap().to_vec2::<f32>().unwrap();
+        for (row, step) in p.iter().zip(chunk) {
+            if correct_predictions([row[0], row[1], row[2]], step.events) == NUM_EVENTS {
+                right += 1;
+            }
+            *counts.entry(step.events.to_bools()).or_default() += 1;
+        }
+    }
+    let majority = counts.values().copied().max().unwrap_or(0);
+    (right as f64 / steps.len() as f64, majority as f64 / steps.len() as f64)
+}
+
+/// The fused greedy action of `qnet` for each state.
+pub fn greedy_actions(qnet: &DualQnet, states: &[&State]) -> Vec<Action> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let mut out = Vec::new();
+    for chunk in states.chunks(25) {
+        let g = qnet.q_values(Stream::Gray, &frames_tensor(chunk, Modality::Gray).unwrap()).unwrap();
+        let d = qnet.q_values(Stream::Depth, &frames_tensor(chunk, Modality::Depth).unwrap()).unwrap();
+        for (qg, qd) in g.to_vec2::<f32>().unwrap().iter().zip(d.to_vec2::<f32>().unwrap()) {
+            let arr = |v: &[f32]| [v[0], v[1], v[2], v[3]];
+            out.push(greedy_action(GreedyMode::Fused, arr(qg), arr(&qd), &mut rng));
+        }
+    }
+    out
+}
+
+/// Events as a compact string for assertion messages.
+pub fn events_label(e: Events) -> String {
+    format!("{}{}{}", e.handshake as u8, e.eye_contact as u8, e.smile as u8)
+}
