@@ -7,10 +7,12 @@
 //! - [`reward`]: the reward function g (strict / neutral / kind / custom tables)
 //!   and the direct reward of the Qnet_d baseline.
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
+//! - [`telemetry`]: the `tracing` set-up every binary uses.
 
 pub mod dataset;
 pub mod interaction;
 pub mod model;
 pub mod reward;
+pub mod telemetry;
 
 pub use interaction::{Action, Events, State, Step, FRAMES_PER_STATE, NUM_ACTIONS, NUM_EVENTS};

@@ -1,19 +1,14 @@
 //! Checkpoints: training resumed from one continues exactly as if it had never stopped.
 
-use hri_common::dataset::DatasetWriter;
 use hri_learner::checkpoint::load_latest;
 use hri_learner::offline::{train_offline, OfflineRun};
-use hri_tests::{small_config, toy_steps, TEST_FRAME_SIZE};
+use hri_tests::{small_config, write_toy_dataset, TEST_FRAME_SIZE};
 
 #[test]
 fn resumed_training_gives_the_same_weights_as_an_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = dir.path().join("toy");
-    let mut w = DatasetWriter::create(&dataset, TEST_FRAME_SIZE, "resume test").unwrap();
-    for s in toy_steps(60, 20, 5).0 {
-        w.write_step(&s).unwrap();
-    }
-    w.finish().unwrap();
+    write_toy_dataset(&dataset, 60, 20, 5);
     let config = small_config(9);
     let run = |out: &str, episodes, resume| OfflineRun {
         dataset: dataset.clone(),
@@ -53,11 +48,7 @@ fn resumed_training_gives_the_same_weights_as_an_uninterrupted_run() {
 fn resuming_with_another_configuration_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = dir.path().join("toy");
-    let mut w = DatasetWriter::create(&dataset, TEST_FRAME_SIZE, "resume test").unwrap();
-    for s in toy_steps(30, 10, 6).0 {
-        w.write_step(&s).unwrap();
-    }
-    w.finish().unwrap();
+    write_toy_dataset(&dataset, 30, 10, 6);
     let out = dir.path().join("out");
     let run = |seed, episodes, resume| OfflineRun {
         dataset: dataset.clone(),

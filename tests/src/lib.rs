@@ -17,6 +17,15 @@ pub fn toy_steps(n: usize, episode_len: usize, seed: u64) -> (Vec<Step>, Vec<boo
     ToyScene::new(TEST_FRAME_SIZE, seed).record_random(n, episode_len)
 }
 
+/// Writes `n` toy steps (episodes of `episode_len`) as a dataset folder at `dir`.
+pub fn write_toy_dataset(dir: &std::path::Path, n: usize, episode_len: usize, seed: u64) {
+    let mut w = hri_common::dataset::DatasetWriter::create(dir, TEST_FRAME_SIZE, "toy steps for a test").unwrap();
+    for s in toy_steps(n, episode_len, seed).0 {
+        w.write_step(&s).unwrap();
+    }
+    w.finish().unwrap();
+}
+
 /// A small configuration for tests: the paper's algorithm at a small scale.
 pub fn small_config(seed: u64) -> TrainConfig {
     TrainConfig {
