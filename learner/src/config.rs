@@ -12,7 +12,7 @@ pub const MAX_FRAME_SIZE: usize = 1024;
 /// DQN's centred RMSprop, as in MDQN's `NeuralQLearner.lua`:
 /// `g = ρ g + (1-ρ) Δ`, `g2 = ρ g2 + (1-ρ) Δ²`, `θ -= lr Δ / sqrt(g2 - g² + ε)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct RmsPropConfig {
     pub lr: f64,
     /// ρ (0.95).

@@ -35,7 +35,8 @@ struct TrainOfflineArgs {
     /// Train until this many episodes are done (the paper: 14).
     #[arg(long, default_value_t = 14)]
     episodes: u64,
-    /// TOML file with training settings (keys of `hri-learner default-config`);
+    /// TOML file with training settings (keys of `hri-learner default-config`;
+    /// missing keys keep the paper's values, the frame size is the dataset's);
     /// flags below override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -88,14 +89,12 @@ fn train(args: TrainOfflineArgs) -> Result<()> {
         }
         None => TrainConfig::default(),
     };
-    // The frame size is the dataset's, unless a config file says otherwise (then they must agree).
+    // The frame size is always the dataset's: the nets are built for its frames.
     let manifest = hri_common::dataset::DatasetReader::open(&args.dataset)
         .with_context(|| format!("failed to open dataset {}", args.dataset.display()))?
         .manifest()
         .clone();
-    if args.config.is_none() {
-        config.frame_size = manifest.frame_size;
-    }
+    config.frame_size = manifest.frame_size;
     if let Some(name) = &args.reward {
         config.reward = match name.as_str() {
             "direct" => RewardMode::Direct,
