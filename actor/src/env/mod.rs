@@ -1,0 +1,60 @@
+//! The environment an actor acts in, behind one trait: the toy scene today, the
+//! simulated public place and a real robot bridge later, and recorded datasets
+//! played back as if live.
+//!
+//! The protocol is the paper's interaction step: the actor observes s(t),
+//! chooses a(t), the environment executes it and reports the events e(t+1)
+//! and whether the episode ended there. The next observation is the next
+//! state s(t+1), which is also the state of the next step: it is never
+//! produced twice.
+
+pub mod playback;
+pub mod toy;
+
+use hri_common::{Action, Events, State};
+
+/// What an environment shows the actor at step t.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    pub state: State,
+    /// The human evaluator's label, where the environment knows it (test sets);
+    /// never shown to the nets.
+    pub label: Option<Action>,
+}
+
+/// What followed an action.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The action the robot executed: the chosen one, except in playback,
+    /// where it is the recorded one.
+    pub executed: Action,
+    /// e(t+1).
+    pub events: Events,
+    /// True when the episode ends with this step (step t+1 is terminal).
+    pub terminal: bool,
+    /// s(t+1), unless the episode ended.
+    pub next: Option<Observation>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    #[error(transparent)]
+    Dataset(#[from] hri_common::dataset::DatasetError),
+    #[error("{0}")]
+    Protocol(String),
+    /// Playback has no more recorded steps.
+    #[error("the recording has no more steps")]
+    Exhausted,
+}
+
+/// An environment the actor can act in.
+pub trait Environment {
+    /// Side of the square frames of its states.
+    fn frame_size(&self) -> usize;
+
+    /// Starts the next episode and returns its first observation.
+    fn reset(&mut self) -> Result<Observation, EnvError>;
+
+    /// Executes `action` in the current state (the last one observed).
+    fn step(&mut self, action: Action) -> Result<Outcome, EnvError>;
+}

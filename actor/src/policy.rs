@@ -1,0 +1,103 @@
+//! How an actor chooses actions: uniformly at random, or (epsilon-)greedy on a
+//! Qnet's fused streams.
+
+use hri_common::model::greedy::{greedy_action, GreedyMode};
+use hri_common::model::input::frames_tensor;
+use hri_common::model::weights::load_weights;
+use hri_common::model::{DualQnet, Modality, ModelError, NetKind, NetParams, Stream, TrunkDims};
+use hri_common::{Action, State, NUM_ACTIONS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+/// One decision: the action, and whether it was the greedy one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Choice {
+    pub action: Action,
+    pub greedy: bool,
+}
+
+pub trait Policy {
+    fn choose(&mut self, state: &State) -> Result<Choice, ModelError>;
+    /// The weights version acted with (0 for a random policy).
+    fn version(&self) -> u64;
+}
+
+/// Uniform over the four actions (the paper's Qnet_rand and its test-set policy).
+pub struct RandomPolicy {
+    rng: ChaCha8Rng,
+}
+
+impl RandomPolicy {
+    pub fn new(seed: u64) -> RandomPolicy {
+        RandomPolicy { rng: ChaCha8Rng::seed_from_u64(seed) }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn choose(&mut self, _state: &State) -> Result<Choice, ModelError> {
+        let action = Action::from_index(self.rng.random_range(0..NUM_ACTIONS)).expect("index < 4");
+        Ok(Choice { action, greedy: false })
+    }
+
+    fn version(&self) -> u64 {
+        0
+    }
+}
+
+/// With probability epsilon a random action, otherwise the greedy action of the
+/// fused Qnet streams (Algorithm 1, line 9).
+pub struct QnetPolicy {
+    qnet: DualQnet,
+    version: u64,
+    epsilon: f64,
+    mode: GreedyMode,
+    rng: ChaCha8Rng,
+}
+
+impl QnetPolicy {
+    /// Loads a Qnet weights file (e.g. a checkpoint's `qnet.safetensors`).
+    pub fn from_file(path: &Path, epsilon: f64, seed: u64) -> Result<QnetPolicy, ModelError> {
+        let (meta, tensors) = load_weights(path)?;
+        if meta.net != NetKind::Qnet {
+            return Err(ModelError::BadWeightsFile {
+                source_name: path.display().to_string(),
+                reason: format!("holds a {}, not a qnet", meta.net.name()),
+            });
+        }
+        let params = NetParams::new(NetKind::Qnet, TrunkDims::new(meta.frame_size)?, 0)?;
+        params.import(&tensors, &path.display().to_string())?;
+        Ok(QnetPolicy {
+            qnet: params.build_qnet()?,
+            version: meta.version,
+            epsilon,
+            mode: GreedyMode::Fused,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        })
+    }
+
+    pub fn frame_size(&self) -> usize {
+        self.qnet.dims().frame_size
+    }
+
+    fn q(&self, stream: Stream, state: &State, m: Modality) -> Result<[f32; NUM_ACTIONS], ModelError> {
+        let v = self.qnet.q_values(stream, &frames_tensor(&[state], m)?)?.flatten_all()?.to_vec1::<f32>()?;
+        Ok([v[0], v[1], v[2], v[3]])
+    }
+}
+
+impl Policy for QnetPolicy {
+    fn choose(&mut self, state: &State) -> Result<Choice, ModelError> {
+        if self.epsilon > 0.0 && self.rng.random_bool(self.epsilon.min(1.0)) {
+            let action = Action::from_index(self.rng.random_range(0..NUM_ACTIONS)).expect("index < 4");
+            return Ok(Choice { action, greedy: false });
+        }
+        let gray = self.q(Stream::Gray, state, Modality::Gray)?;
+        let depth = self.q(Stream::Depth, state, Modality::Depth)?;
+        Ok(Choice { action: greedy_action(self.mode, gray, depth, &mut self.rng), greedy: true })
+    }
+
+    fn version(&self) -> u64 {
+        self.version
+    }
+}

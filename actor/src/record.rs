@@ -1,0 +1,134 @@
+//! Recording: run an environment with a policy and write every step to a dataset folder.
+
+use crate::env::{EnvError, Environment};
+use crate::policy::Policy;
+use hri_common::dataset::{DatasetError, DatasetWriter};
+use hri_common::model::ModelError;
+use hri_common::{Action, Step, NUM_ACTIONS};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    #[error("policy failed: {0}")]
+    Policy(#[from] ModelError),
+}
+
+/// What a recording wrote.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RecordSummary {
+    pub steps: usize,
+    pub episodes: usize,
+    /// Executed actions, W..HS.
+    pub actions: [usize; NUM_ACTIONS],
+    /// How often each event occurred: handshake, eye contact, smile.
+    pub events: [usize; 3],
+    /// True when the environment ran out (playback) before `steps`.
+    pub exhausted: bool,
+}
+
+/// Runs `policy` in `env` for up to `steps` steps, writing each to `writer`.
+/// Episodes are numbered from 0 in the order they start.
+pub fn record(
+    env: &mut dyn Environment,
+    policy: &mut dyn Policy,
+    steps: usize,
+    writer: &mut DatasetWriter,
+) -> Result<RecordSummary, RecordError> {
+    let mut summary = RecordSummary::default();
+    if steps == 0 {
+        return Ok(summary);
+    }
+    let mut obs = match env.reset() {
+        Ok(o) => o,
+        Err(EnvError::Exhausted) => return Ok(RecordSummary { exhausted: true, ..summary }),
+        Err(e) => return Err(e.into()),
+    };
+    let (mut episode, mut index) = (0u32, 0u32);
+    summary.episodes = 1;
+    while summary.steps < steps {
+        let choice = policy.choose(&obs.state)?;
+        let out = env.step(choice.action)?;
+        // The last step recorded ends its episode, so the dataset never holds a
+        // step whose successor is missing.
+        let last = summary.steps + 1 == steps;
+        let terminal = out.terminal || last;
+        writer.write_step(&Step {
+            episode,
+            index,
+            state: obs.state,
+            action: out.executed,
+            events: out.events,
+            terminal,
+            label: obs.label,
+        })?;
+        summary.steps += 1;
+        summary.actions[out.executed.index()] += 1;
+        for (j, e) in out.events.to_bools().iter().enumerate() {
+            summary.events[j] += *e as usize;
+        }
+        if last {
+            break;
+        }
+        obs = match out.next {
+            Some(next) => {
+                index += 1;
+                next
+            }
+            None => match env.reset() {
+                Ok(o) => {
+                    episode += 1;
+                    index = 0;
+                    summary.episodes += 1;
+                    o
+                }
+                Err(EnvError::Exhausted) => {
+                    summary.exhausted = true;
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            },
+        };
+    }
+    Ok(summary)
+}
+
+/// The share of each action in a summary, for printing.
+pub fn action_shares(s: &RecordSummary) -> Vec<(Action, f64)> {
+    Action::ALL.iter().map(|&a| (a, s.actions[a.index()] as f64 / s.steps.max(1) as f64)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::playback::DatasetPlayback;
+    use crate::env::toy::ToyEnvironment;
+    use crate::policy::RandomPolicy;
+    use crate::toy_scene::ToyScene;
+    use hri_common::dataset::DatasetReader;
+
+    #[test]
+    fn records_episodes_that_end_terminal_and_plays_them_back_identically() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+        let mut env = ToyEnvironment::new(ToyScene::new(100, 1), 4);
+        let mut w = DatasetWriter::create(&a, 100, "t").unwrap();
+        let s = record(&mut env, &mut RandomPolicy::new(2), 10, &mut w).unwrap();
+        w.finish().unwrap();
+        assert_eq!((s.steps, s.episodes, s.exhausted), (10, 3, false));
+        assert_eq!(s.actions.iter().sum::<usize>(), 10);
+        let original = DatasetReader::open(&a).unwrap().read_all().unwrap();
+        let terminal: Vec<bool> = original.iter().map(|s| s.terminal).collect();
+        assert_eq!(terminal, [false, false, false, true, false, false, false, true, false, true]);
+
+        // Playing the recording back with another policy re-records the same steps.
+        let mut playback = DatasetPlayback::new(DatasetReader::open(&a).unwrap());
+        let mut w = DatasetWriter::create(&b, 100, "t").unwrap();
+        let s2 = record(&mut playback, &mut RandomPolicy::new(99), 100, &mut w).unwrap();
+        w.finish().unwrap();
+        assert_eq!((s2.steps, s2.episodes, s2.exhausted), (10, 3, true));
+        assert_eq!(DatasetReader::open(&b).unwrap().read_all().unwrap(), original);
+    }
+}
