@@ -110,7 +110,7 @@ impl TrainConfig {
         if self.target_sync_every == 0 {
             return bad("target_sync_every must be at least 1".into());
         }
-        if !(self.td_clip > 0.0) {
+        if self.td_clip.is_nan() || self.td_clip <= 0.0 {
             return bad(format!("td_clip must be positive, got {}", self.td_clip));
         }
         if !(self.pnet_lr > 0.0 && self.qnet_rmsprop.lr > 0.0 && self.qnet_rmsprop.epsilon > 0.0) {

@@ -101,7 +101,7 @@ impl<B: LearnerBackend> Trainer<B> {
                 "replay done"
             );
         }
-        if episode % self.config.target_sync_every == 0 {
+        if episode.is_multiple_of(self.config.target_sync_every) {
             self.backend.sync_target()?;
             debug!("target nets synced");
         }

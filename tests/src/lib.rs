@@ -5,7 +5,7 @@ use hri_common::model::greedy::{greedy_action, GreedyMode};
 use hri_common::model::input::{frames_tensor, one_hot};
 use hri_common::model::{DualQnet, Modality, Pnet, Stream};
 use hri_common::reward::correct_predictions;
-use hri_common::{Action, Events, State, Step, NUM_EVENTS};
+use hri_common::{Action, State, Step, NUM_EVENTS};
 use hri_learner::TrainConfig;
 use rand::SeedableRng;
 
@@ -72,9 +72,4 @@ pub fn greedy_actions(qnet: &DualQnet, states: &[&State]) -> Vec<Action> {
         }
     }
     out
-}
-
-/// Events as a compact string for assertion messages.
-pub fn events_label(e: Events) -> String {
-    format!("{}{}{}", e.handshake as u8, e.eye_contact as u8, e.smile as u8)
 }

@@ -156,6 +156,8 @@ fn im2col_kw<const KW: usize>(d: &Dims, x: &[f32], positions: std::ops::Range<us
                     if KW == 0 {
                         seg.copy_from_slice(src);
                     } else {
+                        // Element by element on purpose: measured faster than copy_from_slice here.
+                        #[allow(clippy::manual_memcpy)]
                         for j in 0..KW {
                             seg[j] = src[j];
                         }
@@ -218,6 +220,7 @@ struct Mat {
 
 /// `dst[m, n] = (accumulate ? dst : 0) + lhs[m, k] * rhs[k, n]`, with `dst`
 /// contiguous, row-major or (`dst_col_major`) column-major.
+#[allow(clippy::too_many_arguments)] // mirrors gemm::gemm, which takes 19
 fn matmul(
     m: usize,
     n: usize,
