@@ -28,9 +28,17 @@ pub struct RandomPolicy {
     rng: ChaCha8Rng,
 }
 
+/// A policy's random stream: its own ChaCha stream of `seed`, so that a policy
+/// and an environment given the same seed never draw the same numbers.
+fn policy_rng(seed: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0x706f_6c69_6379); // "policy"
+    rng
+}
+
 impl RandomPolicy {
     pub fn new(seed: u64) -> RandomPolicy {
-        RandomPolicy { rng: ChaCha8Rng::seed_from_u64(seed) }
+        RandomPolicy { rng: policy_rng(seed) }
     }
 }
 
@@ -72,7 +80,7 @@ impl QnetPolicy {
             version: meta.version,
             epsilon,
             mode: GreedyMode::Fused,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: policy_rng(seed),
         })
     }
 

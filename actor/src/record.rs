@@ -30,12 +30,38 @@ pub struct RecordSummary {
 }
 
 /// Runs `policy` in `env` for up to `steps` steps, writing each to `writer`.
-/// Episodes are numbered from 0 in the order they start.
 pub fn record(
     env: &mut dyn Environment,
     policy: &mut dyn Policy,
     steps: usize,
     writer: &mut DatasetWriter,
+) -> Result<RecordSummary, RecordError> {
+    run_policy(env, policy, steps, &mut |step| Ok(writer.write_step(&step)?))
+}
+
+/// Runs `policy` in `env` for up to `steps` steps and returns the steps.
+pub fn collect(
+    env: &mut dyn Environment,
+    policy: &mut dyn Policy,
+    steps: usize,
+) -> Result<(Vec<Step>, RecordSummary), RecordError> {
+    let mut out = Vec::with_capacity(steps);
+    let summary = run_policy(env, policy, steps, &mut |step| {
+        out.push(step);
+        Ok(())
+    })?;
+    Ok((out, summary))
+}
+
+/// The interaction loop: runs `policy` in `env` for up to `steps` steps and
+/// hands each step to `sink`. Episodes are numbered from 0 in the order they
+/// start; the last step handed over always ends its episode, so a recording
+/// never holds a step whose successor is missing.
+pub fn run_policy(
+    env: &mut dyn Environment,
+    policy: &mut dyn Policy,
+    steps: usize,
+    sink: &mut dyn FnMut(Step) -> Result<(), RecordError>,
 ) -> Result<RecordSummary, RecordError> {
     let mut summary = RecordSummary::default();
     if steps == 0 {
@@ -51,11 +77,9 @@ pub fn record(
     while summary.steps < steps {
         let choice = policy.choose(&obs.state)?;
         let out = env.step(choice.action)?;
-        // The last step recorded ends its episode, so the dataset never holds a
-        // step whose successor is missing.
         let last = summary.steps + 1 == steps;
         let terminal = out.terminal || last;
-        writer.write_step(&Step {
+        sink(Step {
             episode,
             index,
             state: obs.state,

@@ -21,7 +21,7 @@
 //! right for 30% + 70% x (1/4 + 3/4 x 1/2) = 74% of random-policy steps, while
 //! always predicting the most frequent outcome (nothing) gets 39%.
 
-use hri_common::{Action, Events, State, Step, FRAMES_PER_STATE};
+use hri_common::{Action, Events, State, FRAMES_PER_STATE};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -90,40 +90,11 @@ impl ToyScene {
             }
         }
     }
-
-    /// `steps` steps under a uniformly random policy, in episodes of `episode_len`
-    /// (the last step of each episode is terminal). Also returns, per step, whether
-    /// a person was in view.
-    pub fn record_random(&mut self, steps: usize, episode_len: usize) -> (Vec<Step>, Vec<bool>) {
-        let episode_len = episode_len.max(1);
-        let mut out = Vec::with_capacity(steps);
-        let mut persons = Vec::with_capacity(steps);
-        for i in 0..steps {
-            let obs = self.observe();
-            let action = Action::from_index(self.rng.random_range(0..4)).expect("index < 4");
-            let events = self.respond(obs.person, action);
-            let (episode, index) = ((i / episode_len) as u32, (i % episode_len) as u32);
-            let terminal = (i + 1) % episode_len == 0 || i + 1 == steps;
-            out.push(Step { episode, index, state: obs.state, action, events, terminal, label: None });
-            persons.push(obs.person);
-        }
-        (out, persons)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn same_seed_same_scenes() {
-        let (a, pa) = ToyScene::new(100, 4).record_random(5, 3);
-        let (b, pb) = ToyScene::new(100, 4).record_random(5, 3);
-        assert_eq!(a, b);
-        assert_eq!(pa, pb);
-        assert!(a[2].terminal && a[4].terminal && !a[3].terminal);
-        assert_eq!((a[3].episode, a[3].index), (1, 0));
-    }
 
     #[test]
     fn a_person_is_bright_and_near_and_nobody_is_not() {

@@ -1,6 +1,9 @@
 //! The `hri-learner` binary as a user runs it: train offline, resume, and clear
 //! errors for broken input.
 
+use hri_actor::env::toy::ToyEnvironment;
+use hri_actor::policy::RandomPolicy;
+use hri_actor::record::record;
 use hri_actor::ToyScene;
 use hri_common::dataset::DatasetWriter;
 use std::path::Path;
@@ -12,9 +15,8 @@ fn learner() -> Command {
 
 fn write_toy_dataset(dir: &Path, steps: usize) {
     let mut w = DatasetWriter::create(dir, 100, "cli test").unwrap();
-    for s in ToyScene::new(100, 1).record_random(steps, 10).0 {
-        w.write_step(&s).unwrap();
-    }
+    let mut env = ToyEnvironment::new(ToyScene::new(100, 1), 10);
+    record(&mut env, &mut RandomPolicy::new(1), steps, &mut w).unwrap();
     w.finish().unwrap();
 }
 

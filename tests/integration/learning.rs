@@ -17,7 +17,7 @@ use hri_tests::{greedy_actions, pnet_accuracy_and_majority_baseline, toy_steps, 
 
 #[test]
 fn pnet_beats_the_majority_baseline_and_qnet_prefers_the_predictable_action() {
-    let (train, _) = toy_steps(800, 100, 1);
+    let (train, _) = toy_steps(2000, 100, 1);
     let (held_out, persons) = toy_steps(300, 100, 2);
     let memory = InMemoryReplay::from_steps(train).unwrap();
     let config = TrainConfig {

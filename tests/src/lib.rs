@@ -1,5 +1,8 @@
 //! Helpers shared by the integration tests in `tests/integration/`.
 
+use hri_actor::env::toy::ToyEnvironment;
+use hri_actor::policy::RandomPolicy;
+use hri_actor::record::collect;
 use hri_actor::ToyScene;
 use hri_common::model::greedy::{greedy_action, GreedyMode};
 use hri_common::model::input::{frames_tensor, one_hot};
@@ -14,7 +17,10 @@ pub const TEST_FRAME_SIZE: usize = 100;
 
 /// Toy-scene steps under a random policy, with whether a person was in view.
 pub fn toy_steps(n: usize, episode_len: usize, seed: u64) -> (Vec<Step>, Vec<bool>) {
-    ToyScene::new(TEST_FRAME_SIZE, seed).record_random(n, episode_len)
+    let mut env = ToyEnvironment::new(ToyScene::new(TEST_FRAME_SIZE, seed), episode_len);
+    let (steps, _) = collect(&mut env, &mut RandomPolicy::new(seed), n).unwrap();
+    let persons = env.persons_in_view()[..steps.len()].to_vec();
+    (steps, persons)
 }
 
 /// Writes `n` toy steps (episodes of `episode_len`) as a dataset folder at `dir`.

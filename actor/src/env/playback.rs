@@ -26,11 +26,6 @@ impl DatasetPlayback {
         &self.choices
     }
 
-    /// Steps not yet observed.
-    pub fn remaining(&self) -> usize {
-        self.reader.len() - self.next_index
-    }
-
     fn load(&mut self) -> Result<Observation, EnvError> {
         if self.next_index >= self.reader.len() {
             return Err(EnvError::Exhausted);
@@ -71,13 +66,17 @@ impl Environment for DatasetPlayback {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::toy::ToyEnvironment;
+    use crate::policy::RandomPolicy;
+    use crate::record::collect;
     use crate::toy_scene::ToyScene;
     use hri_common::dataset::DatasetWriter;
 
     #[test]
     fn plays_back_the_recorded_steps_and_keeps_the_policys_choices() {
         let dir = tempfile::tempdir().unwrap();
-        let (steps, _) = ToyScene::new(100, 3).record_random(5, 3);
+        let mut toy = ToyEnvironment::new(ToyScene::new(100, 3), 3);
+        let (steps, _) = collect(&mut toy, &mut RandomPolicy::new(3), 5).unwrap();
         let mut w = DatasetWriter::create(dir.path(), 100, "playback test").unwrap();
         for s in &steps {
             w.write_step(s).unwrap();
