@@ -25,6 +25,10 @@ pub struct RecordSummary {
     pub actions: [usize; NUM_ACTIONS],
     /// How often each event occurred: handshake, eye contact, smile.
     pub events: [usize; 3],
+    /// The same, by the action executed before it (W..HS).
+    pub events_after: [[usize; 3]; NUM_ACTIONS],
+    /// The evaluator's labels of the recorded states, W..HS (where the environment labels).
+    pub labels: [usize; NUM_ACTIONS],
     /// True when the environment ran out (playback) before `steps`.
     pub exhausted: bool,
 }
@@ -88,10 +92,14 @@ pub fn run_policy(
             terminal,
             label: obs.label,
         })?;
+        if let Some(label) = obs.label {
+            summary.labels[label.index()] += 1;
+        }
         summary.steps += 1;
         summary.actions[out.executed.index()] += 1;
         for (j, e) in out.events.to_bools().iter().enumerate() {
             summary.events[j] += *e as usize;
+            summary.events_after[out.executed.index()][j] += *e as usize;
         }
         if last {
             break;
@@ -117,6 +125,33 @@ pub fn run_policy(
         };
     }
     Ok(summary)
+}
+
+/// What a recording holds, as lines for a person: action and label shares,
+/// and how often each event followed each action.
+pub fn summary_lines(s: &RecordSummary) -> Vec<String> {
+    let pct = |k: usize, of: usize| format!("{:.0}%", 100.0 * k as f64 / of.max(1) as f64);
+    let shares = |what: &str, counts: &[usize; NUM_ACTIONS]| {
+        let parts: Vec<String> =
+            Action::ALL.iter().map(|a| format!("{a} {}", pct(counts[a.index()], s.steps))).collect();
+        format!("{what}: {}", parts.join(", "))
+    };
+    let mut lines = vec![shares("actions", &s.actions)];
+    if s.labels.iter().sum::<usize>() > 0 {
+        lines.push(shares("evaluator labels", &s.labels));
+    }
+    lines.push(format!("events: handshake {}, eye contact {}, smile {}", s.events[0], s.events[1], s.events[2]));
+    for a in Action::ALL {
+        let (n, e) = (s.actions[a.index()], s.events_after[a.index()]);
+        lines.push(format!(
+            "  after {:<3} ({n:>4} steps): handshake {}, eye contact {}, smile {}",
+            a.short_name(),
+            pct(e[0], n),
+            pct(e[1], n),
+            pct(e[2], n)
+        ));
+    }
+    lines
 }
 
 /// The share of each action in a summary, for printing.

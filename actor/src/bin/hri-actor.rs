@@ -1,15 +1,18 @@
 //! `hri-actor`: robot-side commands. Parses arguments and calls the library.
 
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use hri_actor::contact_sheet::{contact_sheet_scaled, step_caption};
 use hri_actor::env::playback::DatasetPlayback;
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::env::Environment;
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
-use hri_actor::record::{action_shares, record};
+use hri_actor::record::{record, summary_lines};
+use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
 use hri_actor::ToyScene;
 use hri_common::dataset::{DatasetReader, DatasetWriter};
-use std::path::PathBuf;
+use hri_common::model::PAPER_FRAME_SIZE;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -19,12 +22,36 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum EnvKind {
+    /// The simulated public place (--scene picks it).
+    Sim,
     /// The toy scene (actor/src/toy_scene.rs).
     Toy,
     /// A recorded dataset played back (needs --from).
     Playback,
+}
+
+#[derive(Args)]
+struct EnvArgs {
+    #[arg(long, value_enum, default_value = "sim")]
+    env: EnvKind,
+    /// Sim: a preset (cafeteria, reception, common-room) or a scene TOML file.
+    #[arg(long, default_value = "cafeteria")]
+    scene: String,
+    /// The dataset to play back, with --env playback.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Sim and toy: frame side in pixels (at least 100 for the paper's network).
+    #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
+    frame_size: usize,
+    /// Steps per episode (the last one of each is terminal): the scene's
+    /// `episode.steps` for the sim, 100 for the toy scene.
+    #[arg(long)]
+    episode_steps: Option<usize>,
+    /// Seeds the environment and the policy.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 #[derive(Subcommand)]
@@ -37,17 +64,8 @@ enum Command {
         /// Number of interaction steps (playback stops earlier when the recording ends).
         #[arg(long, default_value_t = 600)]
         steps: usize,
-        #[arg(long, value_enum, default_value = "toy")]
-        env: EnvKind,
-        /// The dataset to play back, with --env playback.
-        #[arg(long)]
-        from: Option<PathBuf>,
-        /// Toy scene: frame side in pixels (at least 100 for the paper's network).
-        #[arg(long, default_value_t = 100)]
-        frame_size: usize,
-        /// Toy scene: steps per episode (the last one of each is terminal).
-        #[arg(long, default_value_t = 100)]
-        episode_len: usize,
+        #[command(flatten)]
+        env: EnvArgs,
         /// Act with this Qnet weights file (e.g. a checkpoint's qnet.safetensors)
         /// instead of uniformly at random.
         #[arg(long)]
@@ -55,8 +73,43 @@ enum Command {
         /// With --qnet: probability of a random action instead of the greedy one.
         #[arg(long, default_value_t = 0.0)]
         epsilon: f64,
+    },
+    /// Record the paper's test set (560 random-policy steps, evaluator labels)
+    /// for each scene, into OUT/<scene name>/.
+    TestSet {
+        #[arg(long)]
+        out: PathBuf,
+        /// Scenes (presets or TOML files); all three presets when left out.
+        #[arg(long = "scene")]
+        scenes: Vec<String>,
+        #[arg(long, default_value_t = 560)]
+        steps: usize,
+        #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
+        frame_size: usize,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// Write a contact sheet (PNG) of one recorded state: its 8 gray and 8 depth
+    /// frames with the action, the events and the label under them.
+    ContactSheet {
+        /// The dataset folder.
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        episode: u32,
+        /// Step within the episode.
+        #[arg(long, default_value_t = 0)]
+        step: u32,
+        #[arg(long)]
+        out: PathBuf,
+        /// Show each frame at least this many pixels wide (nearest-neighbour upscale).
+        #[arg(long, default_value_t = 0)]
+        min_side: usize,
+    },
+    /// Print a scene preset's TOML, to copy and edit for your own place.
+    Scene {
+        /// A preset name, or a TOML file to check.
+        name: String,
     },
 }
 
@@ -72,23 +125,75 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let Command::Record { out, steps, env, from, frame_size, episode_len, qnet, epsilon, seed } = cli.command;
-    let (mut env, description): (Box<dyn Environment>, String) = match (env, from) {
+    match cli.command {
+        Command::Record { out, steps, env, qnet, epsilon } => record_command(&out, steps, &env, qnet, epsilon),
+        Command::TestSet { out, scenes, steps, frame_size, seed } => {
+            let scenes = if scenes.is_empty() { PRESETS.iter().map(|(n, _)| n.to_string()).collect() } else { scenes };
+            for scene in scenes {
+                let config = SceneConfig::load(&scene)?;
+                let dir = out.join(&config.name);
+                let env = EnvArgs { env: EnvKind::Sim, scene, from: None, frame_size, episode_steps: None, seed };
+                record_command(&dir, steps, &env, None, 0.0)?;
+            }
+            Ok(())
+        }
+        Command::ContactSheet { dataset, episode, step, out, min_side } => {
+            let reader =
+                DatasetReader::open(&dataset).with_context(|| format!("failed to open {}", dataset.display()))?;
+            let found = reader
+                .read_all()?
+                .into_iter()
+                .find(|s| s.episode == episode && s.index == step)
+                .with_context(|| format!("{} has no step {step} in episode {episode}", dataset.display()))?;
+            let sheet = contact_sheet_scaled(&found.state, &step_caption(&found), min_side);
+            sheet.write_png(&out)?;
+            println!("wrote {} ({}x{})", out.display(), sheet.width, sheet.height);
+            Ok(())
+        }
+        Command::Scene { name } => {
+            let config = SceneConfig::load(&name)?;
+            match PRESETS.iter().find(|(n, _)| *n == name) {
+                Some((_, text)) => print!("{text}"),
+                None => println!("{name}: a valid scene ({})", config.description),
+            }
+            Ok(())
+        }
+    }
+}
+
+fn environment(args: &EnvArgs) -> Result<(Box<dyn Environment>, String)> {
+    Ok(match (args.env, &args.from) {
+        (EnvKind::Sim, None) => {
+            hri_common::model::TrunkDims::new(args.frame_size)?;
+            let mut config = SceneConfig::load(&args.scene)?;
+            if let Some(n) = args.episode_steps {
+                config.episode.steps = n;
+                config.validate("--episode-steps")?;
+            }
+            let name = format!("simulated {} (seed {})", config.name, args.seed);
+            (Box::new(SimEnvironment::new(config, args.frame_size, args.seed)), name)
+        }
         (EnvKind::Toy, None) => {
-            hri_common::model::TrunkDims::new(frame_size)?;
-            let scene = ToyScene::new(frame_size, seed);
-            (Box::new(ToyEnvironment::new(scene, episode_len)), format!("toy scene (seed {seed})"))
+            hri_common::model::TrunkDims::new(args.frame_size)?;
+            let scene = ToyScene::new(args.frame_size, args.seed);
+            let len = args.episode_steps.unwrap_or(100);
+            (Box::new(ToyEnvironment::new(scene, len)), format!("toy scene (seed {})", args.seed))
         }
         (EnvKind::Playback, Some(dir)) => {
-            let reader = DatasetReader::open(&dir).with_context(|| format!("failed to open {}", dir.display()))?;
+            let reader = DatasetReader::open(dir).with_context(|| format!("failed to open {}", dir.display()))?;
             (Box::new(DatasetPlayback::new(reader)), format!("playback of {}", dir.display()))
         }
-        (EnvKind::Toy, Some(_)) => bail!("--from is only for --env playback"),
+        (_, Some(_)) => bail!("--from is only for --env playback"),
         (EnvKind::Playback, None) => bail!("--env playback needs --from DATASET"),
-    };
+    })
+}
+
+fn record_command(out: &Path, steps: usize, env_args: &EnvArgs, qnet: Option<PathBuf>, epsilon: f64) -> Result<()> {
+    let (mut env, description) = environment(env_args)?;
     if !(0.0..=1.0).contains(&epsilon) {
         bail!("--epsilon must be in [0, 1], got {epsilon}");
     }
+    let seed = env_args.seed;
     let (mut policy, policy_name): (Box<dyn Policy>, String) = match qnet {
         Some(path) => {
             let p = QnetPolicy::from_file(&path, epsilon, seed)
@@ -105,7 +210,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         None => (Box::new(RandomPolicy::new(seed)), "random".to_string()),
     };
-    let mut writer = DatasetWriter::create(&out, env.frame_size(), &format!("{description}, policy {policy_name}"))
+    let mut writer = DatasetWriter::create(out, env.frame_size(), &format!("{description}, policy {policy_name}"))
         .with_context(|| format!("failed to create dataset {}", out.display()))?;
     let summary = record(env.as_mut(), policy.as_mut(), steps, &mut writer)?;
     let manifest = writer.finish()?;
@@ -118,8 +223,8 @@ fn run(cli: Cli) -> Result<()> {
     if summary.exhausted {
         println!("the recording ended before {steps} steps");
     }
-    let shares: Vec<String> = action_shares(&summary).iter().map(|(a, s)| format!("{a} {:.0}%", s * 100.0)).collect();
-    println!("actions: {}", shares.join(", "));
-    println!("events: handshake {}, eye contact {}, smile {}", summary.events[0], summary.events[1], summary.events[2]);
+    for line in summary_lines(&summary) {
+        println!("{line}");
+    }
     Ok(())
 }

@@ -1,0 +1,33 @@
+//! The event detector (paper 4.2): eye contact and a smile are events when a
+//! face showing them is seen in any of the 8 frames of the next state; a
+//! handshake when the touch sensor felt a hand during the HS action. It
+//! reads what the camera shows (faces in the frame, near enough for a face
+//! detector), not the people's intentions.
+
+use super::camera::Camera;
+use super::person::{Facing, PersonPose};
+use super::render::FrameView;
+use super::response::FACE_RANGE_M;
+use hri_common::Events;
+
+/// Whether `p`'s face is in the frame and near enough to be detected.
+pub fn face_detectable(camera: &Camera, view: &FrameView, p: &PersonPose) -> bool {
+    p.distance() <= FACE_RANGE_M
+        && camera.project(view.head, p.x, p.y, p.look.height - 0.11).is_some_and(|at| camera.in_frame(&at))
+}
+
+/// The events e(t+1) of a step: from its frames, and the touch sensor.
+pub fn detect_events(camera: &Camera, frames: &[FrameView], touched: bool) -> Events {
+    let mut events = Events { handshake: touched, ..Events::default() };
+    for view in frames {
+        for p in &view.people {
+            if !face_detectable(camera, view, p) {
+                continue;
+            }
+            events.eye_contact |= p.facing == Facing::Robot;
+            // A smile shows on a face turned to the camera or in profile.
+            events.smile |= p.smiling && matches!(p.facing, Facing::Robot | Facing::Side);
+        }
+    }
+    events
+}

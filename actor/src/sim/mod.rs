@@ -1,0 +1,183 @@
+//! The simulated public place (DESIGN 8): the environment the fleet is
+//! developed, tested and evaluated on, since the paper's 14 days of real
+//! interactions are not public.
+//!
+//! - [`scene_config`]: a place as a TOML file (presets in `actor/scenes/`);
+//! - [`person`]: a person's position, trajectory, gaze, activity and hidden engagement;
+//! - [`world`]: the crowd and the robot's head, second by second;
+//! - [`response`]: the human response model (`docs/simulator.md`);
+//! - [`camera`], [`background`], [`render`]: the frames the robot sees;
+//! - [`detector`]: the event detector that reads them;
+//! - [`evaluator`]: the human evaluators' label, from the hidden state.
+//!
+//! [`SimEnvironment`] puts them behind the actor's [`Environment`] trait.
+
+pub mod background;
+pub mod camera;
+pub mod detector;
+pub mod evaluator;
+pub mod person;
+pub mod render;
+pub mod response;
+pub mod scene_config;
+pub mod world;
+
+use crate::env::{EnvError, Environment, Observation, Outcome};
+use hri_common::{Action, State};
+use render::{FrameView, Renderer};
+pub use scene_config::{SceneConfig, SceneConfigError, PRESETS};
+use world::{HeadGoal, World, SECONDS_PER_STEP};
+
+/// The simulated place as an actor's environment: states of 8 gray + 8 depth
+/// frames, one per second, the events the detector finds in the next state,
+/// the evaluator's label on every state.
+pub struct SimEnvironment {
+    world: World,
+    renderer: Renderer,
+    frame_size: usize,
+    steps_per_episode: usize,
+    step_in_episode: usize,
+    started: bool,
+    frames: Vec<FrameView>,
+}
+
+impl SimEnvironment {
+    /// The place `config` seen at `frame_size`; the same seed gives the same
+    /// frames and events, byte for byte, for the same actions.
+    pub fn new(config: SceneConfig, frame_size: usize, seed: u64) -> SimEnvironment {
+        let renderer = Renderer::new(&config, frame_size, seed);
+        let steps_per_episode = config.episode.steps;
+        SimEnvironment {
+            world: World::new(config, seed),
+            renderer,
+            frame_size,
+            steps_per_episode,
+            step_in_episode: 0,
+            started: false,
+            frames: Vec::with_capacity(SECONDS_PER_STEP),
+        }
+    }
+
+    pub fn config(&self) -> &SceneConfig {
+        self.world.config()
+    }
+
+    /// The hidden world, for tests and inspection; never shown to the nets.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The frames of the last state observed (its hidden truth, frame by frame).
+    pub fn last_frames(&self) -> &[FrameView] {
+        &self.frames
+    }
+
+    /// Lets `SECONDS_PER_STEP` seconds pass with the head doing `goal`,
+    /// keeping each second's frame view.
+    fn run_seconds(&mut self, goal: HeadGoal) {
+        self.frames.clear();
+        for _ in 0..SECONDS_PER_STEP {
+            self.world.tick(goal);
+            self.frames.push(self.world.view());
+        }
+    }
+
+    fn observe(&mut self) -> Observation {
+        let state = self.render();
+        let label = self.frames.last().map(evaluator::evaluator_label);
+        Observation { state, label }
+    }
+
+    /// Renders the kept frame views as a state.
+    pub fn render(&mut self) -> State {
+        let mut state = State::blank(self.frame_size);
+        let n = self.frame_size * self.frame_size;
+        for (i, view) in self.frames.iter().enumerate() {
+            self.renderer.render_frame(view, &mut state.gray[i * n..(i + 1) * n], &mut state.depth[i * n..(i + 1) * n]);
+        }
+        state
+    }
+}
+
+impl Environment for SimEnvironment {
+    fn frame_size(&self) -> usize {
+        self.frame_size
+    }
+
+    fn reset(&mut self) -> Result<Observation, EnvError> {
+        self.world.reset();
+        self.step_in_episode = 0;
+        self.started = true;
+        self.run_seconds(HeadGoal::Hold);
+        Ok(self.observe())
+    }
+
+    fn step(&mut self, action: Action) -> Result<Outcome, EnvError> {
+        if !self.started {
+            return Err(EnvError::Protocol("step before reset".into()));
+        }
+        let plan = self.world.begin_step(action);
+        self.run_seconds(plan.head);
+        let events = detector::detect_events(self.renderer.camera(), &self.frames, plan.handshake_by.is_some());
+        self.world.end_step(&plan);
+        self.step_in_episode += 1;
+        let terminal = self.step_in_episode >= self.steps_per_episode;
+        if terminal {
+            self.started = false;
+        }
+        let next = if terminal { None } else { Some(self.observe()) };
+        Ok(Outcome { executed: action, events, terminal, next })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::RandomPolicy;
+    use crate::record::collect;
+
+    fn run(preset: &str, seed: u64, steps: usize) -> Vec<hri_common::Step> {
+        let mut config = SceneConfig::preset(preset).unwrap();
+        config.episode.steps = 7;
+        let mut env = SimEnvironment::new(config, 100, seed);
+        collect(&mut env, &mut RandomPolicy::new(seed), steps).unwrap().0
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_frames_events_and_labels_byte_for_byte() {
+        for preset in ["cafeteria", "common-room"] {
+            let a = run(preset, 5, 16);
+            assert_eq!(a, run(preset, 5, 16));
+            let b = run(preset, 6, 16);
+            assert_ne!(a[3].state.gray, b[3].state.gray);
+            assert!(a.iter().all(|s| s.label.is_some()));
+            // Episodes of the configured length: steps 6 and 13 end theirs.
+            assert!(a[6].terminal && a[13].terminal && !a[7].terminal);
+            assert_eq!((a[7].episode, a[7].index), (1, 0));
+        }
+    }
+
+    #[test]
+    fn wait_turns_the_head_and_the_view_moves() {
+        let mut env = SimEnvironment::new(SceneConfig::preset("cafeteria").unwrap(), 100, 9);
+        let first = env.reset().unwrap();
+        let mut yaws = vec![env.world().head.yaw];
+        let mut changed = 0;
+        let mut last = first.state;
+        for _ in 0..5 {
+            let out = env.step(Action::Wait).unwrap();
+            yaws.push(env.world().head.yaw);
+            let next = out.next.unwrap().state;
+            changed += (next.gray_frame(7) != last.gray_frame(7)) as usize;
+            last = next;
+        }
+        assert!(yaws.windows(2).all(|w| w[0] != w[1]), "{yaws:?}");
+        assert_eq!(changed, 5);
+    }
+
+    #[test]
+    fn step_before_reset_is_refused() {
+        let mut env = SimEnvironment::new(SceneConfig::preset("reception").unwrap(), 100, 1);
+        assert!(matches!(env.step(Action::Wait), Err(EnvError::Protocol(_))));
+    }
+}

@@ -1,0 +1,185 @@
+//! A person in the simulated place: where they are and where they go, what
+//! they are doing, where they look, and the hidden engagement with the robot
+//! that the robot's actions change.
+
+use hri_common::Action;
+
+/// What a person came to do; it changes with the robot's actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Intent {
+    /// Walking through the area, across the robot's view.
+    Passing,
+    /// Walking up to the robot, to stand in front of it.
+    Approaching,
+    /// Standing in front of the robot, within reach of its hand.
+    InFront,
+    /// Going to a spot in the room (a table, a sofa) and staying there a while.
+    Lingering,
+    /// Walking out of the area.
+    Leaving,
+}
+
+/// What keeps a person busy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Activity {
+    /// Nothing: free to look at the robot.
+    Free,
+    /// Looking down at a phone.
+    Phone,
+    /// Holding a camera up in front of the face (taking pictures, of the robot or not).
+    Camera,
+    /// Talking with the others of their party.
+    Talking,
+}
+
+/// Where a person's face points, as the robot's camera sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Facing {
+    /// Looking at the robot: both eyes visible.
+    Robot,
+    /// Turned aside (to a companion, along the way): a profile, no eyes.
+    Side,
+    /// The back of the head.
+    Away,
+    /// Looking down (at a phone): hair and chin, no eyes.
+    Down,
+    /// The face hidden behind a camera.
+    Covered,
+}
+
+/// How a person looks: fixed for their visit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Appearance {
+    /// Body height, metres.
+    pub height: f32,
+    /// Gray values (albedo) of clothes, skin and hair.
+    pub clothes: u8,
+    pub skin: u8,
+    pub hair: u8,
+}
+
+/// Everything the renderer, the event detector and the evaluator need to know
+/// about a person at one instant (one frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PersonPose {
+    pub id: u32,
+    /// Position on the floor, metres: x across (robot at 0, + to its right), y ahead.
+    pub x: f32,
+    pub y: f32,
+    pub facing: Facing,
+    /// For a profile: +1 when the face turns toward +x in the image, -1 otherwise.
+    pub side_sign: f32,
+    pub smiling: bool,
+    /// Legs apart in a walking stride: the phase in radians, or None standing still.
+    pub stride: Option<f32>,
+    /// The right hand held out (taking the robot's hand).
+    pub hand_out: bool,
+    pub activity: Activity,
+    pub intent: Intent,
+    pub look: Appearance,
+}
+
+impl PersonPose {
+    /// Distance from the robot on the floor, metres.
+    pub fn distance(&self) -> f32 {
+        self.x.hypot(self.y)
+    }
+
+    /// Bearing from the robot's body axis, radians, + to the right.
+    pub fn bearing(&self) -> f32 {
+        self.x.atan2(self.y)
+    }
+}
+
+/// A person and their hidden state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Person {
+    pub id: u32,
+    /// Members of one party share a group id (None: alone).
+    pub group: Option<u32>,
+    pub x: f32,
+    pub y: f32,
+    /// Where they walk to (Approaching, Lingering, Leaving) and at what speed.
+    pub goal: (f32, f32),
+    pub speed: f32,
+    /// Velocity while passing, m/s.
+    pub velocity: (f32, f32),
+    pub intent: Intent,
+    pub activity: Activity,
+    /// Hidden engagement with the robot, in [0, 1].
+    pub engagement: f32,
+    /// Seconds (ticks) left of attention paid to the robot because of its action.
+    pub attention_ticks: u8,
+    /// Seconds left of a spontaneous glance at the robot.
+    pub glance_ticks: u8,
+    /// Seconds left of a smile.
+    pub smile_ticks: u8,
+    /// Seconds left of a hand held out to the robot.
+    pub hand_ticks: u8,
+    /// This second's engaged gaze at the robot (drawn each second from engagement).
+    pub gazing: bool,
+    /// Set once the person has shaken the robot's hand.
+    pub greeted: bool,
+    /// The last action the robot directed at this person, and how many times
+    /// in a row it did so (habituation: paper section 6.4).
+    pub last_action: Option<Action>,
+    pub repeats: u8,
+    /// Simulation time (s) at which a lingering person leaves.
+    pub leave_at: u64,
+    /// Arrived at the goal (Lingering).
+    pub arrived: bool,
+    pub stride_phase: f32,
+    /// +1/-1: which way the face turns in profile (to the companions, or along the way).
+    pub side_sign: f32,
+    pub look: Appearance,
+}
+
+impl Person {
+    pub fn distance(&self) -> f32 {
+        self.x.hypot(self.y)
+    }
+
+    pub fn bearing(&self) -> f32 {
+        self.x.atan2(self.y)
+    }
+
+    pub fn walking(&self) -> bool {
+        match self.intent {
+            Intent::Passing => true,
+            Intent::InFront => false,
+            Intent::Lingering => !self.arrived,
+            Intent::Approaching | Intent::Leaving => true,
+        }
+    }
+
+    /// Where the face points this second.
+    pub fn facing(&self) -> Facing {
+        if self.activity == Activity::Camera {
+            return Facing::Covered;
+        }
+        if self.attention_ticks > 0 || self.glance_ticks > 0 || self.hand_ticks > 0 || self.gazing {
+            return Facing::Robot;
+        }
+        match (self.activity, self.intent) {
+            (Activity::Phone, _) => Facing::Down,
+            (_, Intent::Leaving) => Facing::Away,
+            _ => Facing::Side,
+        }
+    }
+
+    pub fn pose(&self) -> PersonPose {
+        PersonPose {
+            id: self.id,
+            x: self.x,
+            y: self.y,
+            facing: self.facing(),
+            side_sign: self.side_sign,
+            smiling: self.smile_ticks > 0,
+            stride: self.walking().then_some(self.stride_phase),
+            hand_out: self.hand_ticks > 0,
+            activity: self.activity,
+            intent: self.intent,
+            look: self.look,
+        }
+    }
+}
