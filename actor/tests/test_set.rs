@@ -62,12 +62,47 @@ fn test_sets_hold_every_label_and_events_follow_the_actions() {
         let (smile_w, smile_h) = (rate(&w, |s| s.events.smile), rate(&h, |s| s.events.smile));
         assert!(smile_h > smile_w, "{preset}: smile after W {smile_w}, after H {smile_h}");
     }
+    assert!(hs_engaged.0 > 0 && hs_other.0 > 0, "{hs_engaged:?} {hs_other:?}");
     let engaged = hs_engaged.1 as f64 / hs_engaged.0 as f64;
     let other = hs_other.1 as f64 / hs_other.0 as f64;
     println!(
         "handshake rate after HS: {engaged:.2} with label HS ({hs_engaged:?}), {other:.3} otherwise ({hs_other:?})"
     );
     assert!(engaged > 5.0 * other && engaged > 0.15, "{engaged} vs {other}");
+}
+
+/// Every file of a dataset folder, by name.
+fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                out.push((path.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn two_runs_with_one_seed_write_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    for run in ["a", "b"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_hri-actor"))
+            .args(["test-set", "--scene", "cafeteria", "--steps", "12", "--frame-size", "100", "--seed", "3", "--out"])
+            .arg(dir.path().join(run))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let (a, b) = (files(&dir.path().join("a")), files(&dir.path().join("b")));
+    assert!(a.len() > 12 * 16, "{}", a.len());
+    assert!(a == b, "the two recordings differ");
 }
 
 #[test]

@@ -129,9 +129,17 @@ fn run(cli: Cli) -> Result<()> {
         Command::Record { out, steps, env, qnet, epsilon } => record_command(&out, steps, &env, qnet, epsilon),
         Command::TestSet { out, scenes, steps, frame_size, seed } => {
             let scenes = if scenes.is_empty() { PRESETS.iter().map(|(n, _)| n.to_string()).collect() } else { scenes };
-            for scene in scenes {
-                let config = SceneConfig::load(&scene)?;
-                let dir = out.join(&config.name);
+            // Check every scene, and that their folders differ, before recording any.
+            let mut names = Vec::new();
+            for scene in &scenes {
+                let name = SceneConfig::load(scene)?.name;
+                if names.contains(&name) {
+                    bail!("two scenes are named {name:?}: each test set goes to OUT/<scene name>/");
+                }
+                names.push(name);
+            }
+            for (scene, name) in scenes.into_iter().zip(names) {
+                let dir = out.join(name);
                 let env = EnvArgs { env: EnvKind::Sim, scene, from: None, frame_size, episode_steps: None, seed };
                 record_command(&dir, steps, &env, None, 0.0)?;
             }
@@ -140,11 +148,12 @@ fn run(cli: Cli) -> Result<()> {
         Command::ContactSheet { dataset, episode, step, out, min_side } => {
             let reader =
                 DatasetReader::open(&dataset).with_context(|| format!("failed to open {}", dataset.display()))?;
-            let found = reader
-                .read_all()?
-                .into_iter()
-                .find(|s| s.episode == episode && s.index == step)
+            let i = reader
+                .rows()
+                .iter()
+                .position(|r| r.episode == episode && r.step == step)
                 .with_context(|| format!("{} has no step {step} in episode {episode}", dataset.display()))?;
+            let found = reader.read_step(i)?;
             let sheet = contact_sheet_scaled(&found.state, &step_caption(&found), min_side);
             sheet.write_png(&out)?;
             println!("wrote {} ({}x{})", out.display(), sheet.width, sheet.height);

@@ -21,11 +21,18 @@ pub fn depth_code(d: f32, range_m: f32) -> u8 {
     ((d - DEPTH_NEAR_M) / (range_m - DEPTH_NEAR_M) * 254.0).round() as u8
 }
 
+/// Metres to the centimetres of the renderer's depth buffer (saturating).
+pub fn centimetres(d: f32) -> u16 {
+    (d * 100.0).round().clamp(0.0, u16::MAX as f32) as u16
+}
+
 pub struct Panorama {
     pub width: usize,
     pub height: usize,
     pub gray: Vec<u8>,
-    pub depth: Vec<u8>,
+    /// Distance of each pixel, centimetres: people are depth-tested against it
+    /// before the distances are coded (so beyond the sensor's range too).
+    pub dist_cm: Vec<u16>,
     /// Yaw (radians) seen at column 0.
     pub yaw0: f32,
     /// Row of the horizon.
@@ -51,11 +58,11 @@ impl Panorama {
         let f = camera.focal;
         let yaw_span = HEAD_YAW_LIMIT + FIELD_OF_VIEW / 2.0;
         let width = (2.0 * yaw_span * f).ceil() as usize + n + 2;
-        let height = n + ((HEAD_PITCH_UP - HEAD_PITCH_DOWN) * f).ceil() as usize + 2;
+        let height = n + ((HEAD_PITCH_UP.tan() - HEAD_PITCH_DOWN.tan()) * f).ceil() as usize + 2;
         let yaw0 = -yaw_span - (n as f32 / 2.0 + 1.0) / f;
         // Row of the horizon: at the highest pitch the frame's top row is row 0.
-        let horizon = n as f32 / 2.0 + HEAD_PITCH_UP * f + 1.0;
-        let (bg, range) = (&config.background, config.sensor.depth_range_m);
+        let horizon = n as f32 / 2.0 + HEAD_PITCH_UP.tan() * f + 1.0;
+        let bg = &config.background;
         let mut rng = ChaCha8Rng::seed_from_u64(bg.layout_seed);
         let half_w = config.area.width_m / 2.0 + 1.0;
         let wall = config.area.wall_distance_m;
@@ -162,15 +169,15 @@ impl Panorama {
                 }
             }
         }
-        let depth = depth_m.iter().map(|&d| depth_code(d, range)).collect();
-        Panorama { width, height, gray, depth, yaw0, horizon, focal: f }
+        let dist_cm = depth_m.iter().map(|&d| centimetres(d)).collect();
+        Panorama { width, height, gray, dist_cm, yaw0, horizon, focal: f }
     }
 
     /// Top-left corner (column, row) of the frame window for a head pose.
     pub fn window(&self, frame_size: usize, yaw: f32, pitch: f32) -> (usize, usize) {
         let n = frame_size as f32;
         let col = ((yaw - self.yaw0) * self.focal - n / 2.0).round();
-        let row = (self.horizon - n / 2.0 - self.focal * pitch).round();
+        let row = (self.horizon - n / 2.0 - self.focal * pitch.tan()).round();
         let max_col = (self.width - frame_size) as f32;
         let max_row = (self.height - frame_size) as f32;
         (col.clamp(0.0, max_col) as usize, row.clamp(0.0, max_row) as usize)
@@ -207,8 +214,9 @@ mod tests {
             }
             // The floor is nearer at the bottom of the panorama than at the horizon.
             let col = pano.width / 2;
-            let below = pano.depth[(pano.height - 1) * pano.width + col];
-            assert!(below < 100, "{below}");
+            let below = pano.dist_cm[(pano.height - 1) * pano.width + col];
+            let horizon = pano.dist_cm[pano.horizon as usize * pano.width + col];
+            assert!(below < 200 && horizon > 250, "{below} {horizon}");
         }
     }
 }

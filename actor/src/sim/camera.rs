@@ -1,10 +1,15 @@
 //! The robot's head camera: where a point of the room lands in a frame.
 //!
 //! The projection is cylindrical (image column linear in bearing, image row
-//! linear in height over distance), so the background can be a precomputed
-//! panorama that the head's yaw and pitch only shift: that is what makes
-//! rendering cheap. Within Pepper's 57 degree field of view the difference
-//! from a pinhole camera is a few percent at the edges.
+//! linear in height over distance, the tangent of the elevation), so the
+//! background can be a precomputed panorama that the head's yaw and pitch
+//! only shift: that is what makes rendering cheap. Within Pepper's 57 degree
+//! field of view the difference from a pinhole camera is a few percent at the
+//! edges.
+//!
+//! Whether something is in view is decided in frame-size-free coordinates
+//! ([`Camera::view_coords`]), so the events and labels of a simulation do not
+//! depend on the frame size; only the pixels do.
 
 /// Horizontal (and, frames being square, vertical) field of view of Pepper's
 /// forehead camera, radians (57.2 degrees).
@@ -52,7 +57,24 @@ impl Camera {
 
     /// Row of the horizon (camera height) for a head pitch.
     pub fn horizon_row(&self, pitch: f32) -> f32 {
-        self.frame_size as f32 / 2.0 + self.focal * pitch
+        self.frame_size as f32 / 2.0 + self.focal * pitch.tan()
+    }
+
+    /// Where the point (x, y, z) lands as fractions of the frame's width and
+    /// height (0..1 inside the frame), independent of the frame size; None
+    /// behind the camera.
+    pub fn view_coords(head: HeadPose, x: f32, y: f32, z: f32) -> Option<(f32, f32)> {
+        let d = x.hypot(y);
+        let bearing = x.atan2(y) - head.yaw;
+        if d < 0.2 || bearing.abs() > std::f32::consts::FRAC_PI_2 {
+            return None;
+        }
+        Some((0.5 + bearing / FIELD_OF_VIEW, 0.5 + (head.pitch.tan() + (CAMERA_HEIGHT_M - z) / d) / FIELD_OF_VIEW))
+    }
+
+    /// Whether the point (x, y, z) is inside the frame, for any frame size.
+    pub fn sees(head: HeadPose, x: f32, y: f32, z: f32) -> bool {
+        Camera::view_coords(head, x, y, z).is_some_and(|(u, v)| (0.0..1.0).contains(&u) && (0.0..1.0).contains(&v))
     }
 
     /// Projects the floor point (x, y) at height z, or None when it is behind
@@ -69,12 +91,6 @@ impl Camera {
             v: self.horizon_row(head.pitch) + scale * (CAMERA_HEIGHT_M - z),
             scale,
         })
-    }
-
-    /// Whether the point lies inside the frame.
-    pub fn in_frame(&self, p: &Projected) -> bool {
-        let n = self.frame_size as f32;
-        (0.0..n).contains(&p.u) && (0.0..n).contains(&p.v)
     }
 
     /// Whether something at bearing `bearing` (radians) is within the field of
@@ -106,10 +122,12 @@ mod tests {
         // Turning the head toward the point brings it to the centre column.
         let head = HeadPose { yaw: 1.0f32.atan2(3.0), pitch: 0.0 };
         assert!((cam.project(head, 1.0, 3.0, 1.6).unwrap().u - 99.0).abs() < 1e-3);
-        // Pitching up toward a face centres it vertically.
-        let head = HeadPose { yaw: 0.0, pitch: pitch_towards(1.6, 2.0) };
-        let v = cam.project(head, 0.0, 2.0, 1.6).unwrap().v;
-        assert!((v - 99.0).abs() < 3.0, "{v}");
+        // Pitching up toward a face centres it vertically, near or far.
+        for d in [0.7, 2.0] {
+            let head = HeadPose { yaw: 0.0, pitch: pitch_towards(1.6, d) };
+            let v = cam.project(head, 0.0, d, 1.6).unwrap().v;
+            assert!((v - 99.0).abs() < 0.5, "{d}: {v}");
+        }
     }
 
     #[test]
@@ -117,5 +135,22 @@ mod tests {
         let cam = Camera::new(100);
         assert!(cam.project(HeadPose::default(), 0.0, -2.0, 1.0).is_none());
         assert!(Camera::in_view(0.2, 0.0) && !Camera::in_view(0.6, 0.0) && Camera::in_view(0.6, 0.5));
+    }
+
+    #[test]
+    fn view_coords_agree_with_the_pixels_at_every_frame_size() {
+        let head = HeadPose { yaw: 0.3, pitch: 0.2 };
+        for n in [100, 198, 1024] {
+            let cam = Camera::new(n);
+            for (x, y, z) in [(0.5, 2.0, 1.6), (-1.0, 3.0, 0.2), (2.0, 1.0, 1.7)] {
+                let p = cam.project(head, x, y, z).unwrap();
+                let (u, v) = Camera::view_coords(head, x, y, z).unwrap();
+                assert!((p.u - u * n as f32).abs() < 1e-3 * n as f32 && (p.v - v * n as f32).abs() < 1e-3 * n as f32);
+            }
+        }
+        assert!(Camera::sees(HeadPose::default(), 0.0, 3.0, 1.6));
+        // A face right above the robot's head, looking level: above the frame.
+        assert!(!Camera::sees(HeadPose::default(), 0.0, 0.6, 1.7));
+        assert!(Camera::sees(HeadPose { yaw: 0.0, pitch: pitch_towards(1.7, 0.6) }, 0.0, 0.6, 1.7));
     }
 }

@@ -10,18 +10,22 @@ use super::render::FrameView;
 use super::response::FACE_RANGE_M;
 use hri_common::Events;
 
+/// Whether `p`'s face is in the frame (whatever its size).
+pub fn face_in_frame(view: &FrameView, p: &PersonPose) -> bool {
+    Camera::sees(view.head, p.x, p.y, p.face_height())
+}
+
 /// Whether `p`'s face is in the frame and near enough to be detected.
-pub fn face_detectable(camera: &Camera, view: &FrameView, p: &PersonPose) -> bool {
-    p.distance() <= FACE_RANGE_M
-        && camera.project(view.head, p.x, p.y, p.look.height - 0.11).is_some_and(|at| camera.in_frame(&at))
+pub fn face_detectable(view: &FrameView, p: &PersonPose) -> bool {
+    p.distance() <= FACE_RANGE_M && face_in_frame(view, p)
 }
 
 /// The events e(t+1) of a step: from its frames, and the touch sensor.
-pub fn detect_events(camera: &Camera, frames: &[FrameView], touched: bool) -> Events {
+pub fn detect_events(frames: &[FrameView], touched: bool) -> Events {
     let mut events = Events { handshake: touched, ..Events::default() };
     for view in frames {
         for p in &view.people {
-            if !face_detectable(camera, view, p) {
+            if !face_detectable(view, p) {
                 continue;
             }
             events.eye_contact |= p.facing == Facing::Robot;

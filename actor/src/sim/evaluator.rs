@@ -1,29 +1,38 @@
 //! The human evaluators' judgement (paper 5.3 and 6.2, DESIGN 8): for a state,
-//! the action people judged appropriate. It reads the hidden state of the
-//! people in view at the state's last frame (where they are, whether they look
-//! at the robot, what they are doing, whether they are leaving); it is written
-//! into test sets and never shown to the nets.
+//! the action people judged appropriate. The paper's evaluators watched the 8
+//! frames; this reads what those frames show, from the hidden state: who is
+//! in view at the last frame, where they stand, what they are doing, whether
+//! they are leaving, and whether they looked at the robot with their face in
+//! the frame. It is written into test sets and never shown to the nets.
 //!
-//! | situation (people in view, within sensing range) | label |
+//! | situation (people in view at the last frame, within 6 m) | label |
 //! | --- | --- |
-//! | nobody; or everyone busy (phone, camera, talking and not looking) or leaving | W |
-//! | someone in front of the robot (<= 1.5 m) and looking at it | HS |
-//! | someone in front not looking, or someone further away looking at it | LTH |
+//! | nobody; or everyone busy (camera; phone or talking, not looking) or leaving | W |
+//! | someone standing in front of the robot (within reach) and looking at it | HS |
+//! | someone else within 1.5 m, or someone further away looking at it | LTH |
 //! | someone further away (> 1.5 m), not looking | H |
 //!
-//! With several people, the most engaging situation decides (HS, then LTH, then H).
+//! "Looking" is a face turned to the robot and inside the frame in the last
+//! frame or in at least 2 of the 8. With several people, the most engaging
+//! situation decides (HS, then LTH, then H).
 
 use super::camera::Camera;
+use super::detector::face_in_frame;
 use super::person::{Activity, Facing, Intent, PersonPose};
 use super::render::FrameView;
-use super::response::{zone, Zone, SENSE_RANGE_M};
+use super::response::{in_front_of_robot, zone, Zone, SENSE_RANGE_M};
 use hri_common::Action;
 
-/// The action a human evaluator would judge appropriate for a state whose last frame is `view`.
-pub fn evaluator_label(view: &FrameView) -> Action {
+/// The action a human evaluator would judge appropriate for the state whose
+/// frames are `frames` (oldest first; Wait for none).
+pub fn evaluator_label(frames: &[FrameView]) -> Action {
+    let Some(last) = frames.last() else { return Action::Wait };
     let mut best = Action::Wait;
-    for p in &view.people {
-        let label = person_label(view, p);
+    for p in &last.people {
+        let looked =
+            |v: &FrameView| v.people.iter().any(|q| q.id == p.id && q.facing == Facing::Robot && face_in_frame(v, q));
+        let looking = looked(last) || frames.iter().filter(|v| looked(v)).count() >= 2;
+        let label = person_label(last, p, looking);
         if rank(label) > rank(best) {
             best = label;
         }
@@ -31,13 +40,12 @@ pub fn evaluator_label(view: &FrameView) -> Action {
     best
 }
 
-/// The label one person alone calls for.
-pub fn person_label(view: &FrameView, p: &PersonPose) -> Action {
+/// The label one person alone calls for, seen in `view`, `looking` at the robot or not.
+pub fn person_label(view: &FrameView, p: &PersonPose, looking: bool) -> Action {
     let d = p.distance();
     if d > SENSE_RANGE_M || !Camera::in_view(p.bearing(), view.head.yaw) {
         return Action::Wait;
     }
-    let looking = p.facing == Facing::Robot;
     let busy = match p.activity {
         Activity::Camera => true,
         Activity::Phone | Activity::Talking => !looking,
@@ -46,9 +54,10 @@ pub fn person_label(view: &FrameView, p: &PersonPose) -> Action {
     if busy || p.intent == Intent::Leaving {
         return Action::Wait;
     }
+    let standing_in_front = p.stride.is_none() && in_front_of_robot(p.x, p.y);
     match (zone(d), looking) {
-        (Zone::Near, true) => Action::Handshake,
-        (Zone::Near, false) | (_, true) => Action::LookTowardsHuman,
+        (_, true) if standing_in_front => Action::Handshake,
+        (Zone::Near, _) | (_, true) => Action::LookTowardsHuman,
         (_, false) => Action::WaveHand,
     }
 }

@@ -84,12 +84,13 @@ impl SimEnvironment {
 
     fn observe(&mut self) -> Observation {
         let state = self.render();
-        let label = self.frames.last().map(evaluator::evaluator_label);
+        let label = Some(evaluator::evaluator_label(&self.frames));
         Observation { state, label }
     }
 
-    /// Renders the kept frame views as a state.
-    pub fn render(&mut self) -> State {
+    /// Renders the kept frame views as a state. Private: each call draws sensor
+    /// noise, so an extra call would change every later frame.
+    fn render(&mut self) -> State {
         let mut state = State::blank(self.frame_size);
         let n = self.frame_size * self.frame_size;
         for (i, view) in self.frames.iter().enumerate() {
@@ -118,7 +119,7 @@ impl Environment for SimEnvironment {
         }
         let plan = self.world.begin_step(action);
         self.run_seconds(plan.head);
-        let events = detector::detect_events(self.renderer.camera(), &self.frames, plan.handshake_by.is_some());
+        let events = detector::detect_events(&self.frames, plan.handshake_by.is_some());
         self.world.end_step(&plan);
         self.step_in_episode += 1;
         let terminal = self.step_in_episode >= self.steps_per_episode;

@@ -89,7 +89,15 @@ impl PersonPose {
     pub fn bearing(&self) -> f32 {
         self.x.atan2(self.y)
     }
+
+    /// Height of the centre of the face, metres.
+    pub fn face_height(&self) -> f32 {
+        self.look.height - FACE_BELOW_TOP_M
+    }
 }
+
+/// The centre of the face is this far below the top of the head, metres.
+pub const FACE_BELOW_TOP_M: f32 = 0.11;
 
 /// A person and their hidden state.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,10 +128,14 @@ pub struct Person {
     pub gazing: bool,
     /// Set once the person has shaken the robot's hand.
     pub greeted: bool,
-    /// The last action the robot directed at this person, and how many times
-    /// in a row it did so (habituation: paper section 6.4).
+    /// The last action the robot directed at this person, at which step, and
+    /// how many steps in a row before that it did so (habituation: paper 6.4).
     pub last_action: Option<Action>,
+    pub last_targeted_step: u64,
     pub repeats: u8,
+    /// The middle of the spot a lingering party gathers around: talkers face
+    /// it, and the party leaves by one exit chosen from it.
+    pub party_centre: Option<(f32, f32)>,
     /// Simulation time (s) at which a lingering person leaves.
     pub leave_at: u64,
     /// Arrived at the goal (Lingering).
@@ -141,6 +153,10 @@ impl Person {
 
     pub fn bearing(&self) -> f32 {
         self.x.atan2(self.y)
+    }
+
+    pub fn face_height(&self) -> f32 {
+        self.look.height - FACE_BELOW_TOP_M
     }
 
     pub fn walking(&self) -> bool {

@@ -7,8 +7,8 @@
 //! then lighting and sensor noise. People's depth is their distance, coded as
 //! in the dataset format.
 
-use super::background::{depth_code, Panorama};
-use super::camera::{Camera, HeadPose, Projected};
+use super::background::{centimetres, depth_code, Panorama, DEPTH_NEAR_M};
+use super::camera::{Camera, HeadPose};
 use super::person::{Activity, Facing, PersonPose};
 use super::scene_config::{SceneConfig, SensorConfig};
 use rand::{Rng, SeedableRng};
@@ -54,6 +54,12 @@ pub struct Renderer {
     depth_noise: Vec<f32>,
     rng: ChaCha8Rng,
     flicker: f32,
+    /// The frame's distances, centimetres, while it is drawn.
+    dist_cm: Vec<u16>,
+    /// Centimetres to the dataset's depth code.
+    depth_codes: Vec<u8>,
+    /// Depth noise grows with distance: code + this is proportional to metres.
+    code_offset: f32,
 }
 
 /// Where on a person's body a part sits (heights as fractions of body height).
@@ -72,6 +78,7 @@ impl Renderer {
             .map(|_| (NOISE_OFFSET as f32 + sd * normal(&mut rng)).round().clamp(0.0, 127.0) as u8)
             .collect();
         let depth_noise = (0..NOISE_TABLE).map(|_| config.sensor.depth_noise * normal(&mut rng)).collect();
+        let range = config.sensor.depth_range_m;
         Renderer {
             camera,
             panorama,
@@ -80,6 +87,9 @@ impl Renderer {
             depth_noise,
             rng,
             flicker: config.lighting.flicker,
+            dist_cm: vec![0; frame_size * frame_size],
+            depth_codes: (0..=u16::MAX).map(|cm| depth_code(cm as f32 / 100.0, range)).collect(),
+            code_offset: DEPTH_NEAR_M * 254.0 / (range - DEPTH_NEAR_M),
         }
     }
 
@@ -92,27 +102,32 @@ impl Renderer {
         let n = self.camera.frame_size;
         assert_eq!((gray.len(), depth.len()), (n * n, n * n));
         let (c0, r0) = self.panorama.window(n, view.head.yaw, view.head.pitch);
+        let mut dist = std::mem::take(&mut self.dist_cm);
         for row in 0..n {
             let src = (r0 + row) * self.panorama.width + c0;
             gray[row * n..(row + 1) * n].copy_from_slice(&self.panorama.gray[src..src + n]);
-            depth[row * n..(row + 1) * n].copy_from_slice(&self.panorama.depth[src..src + n]);
+            dist[row * n..(row + 1) * n].copy_from_slice(&self.panorama.dist_cm[src..src + n]);
         }
         let mut order: Vec<&PersonPose> = view.people.iter().collect();
         order.sort_by(|a, b| b.distance().total_cmp(&a.distance()));
         for p in order {
-            self.draw_person(view.head, p, gray, depth);
+            self.draw_person(view.head, p, gray, &mut dist);
         }
+        for (code, &cm) in depth.iter_mut().zip(&dist) {
+            *code = self.depth_codes[cm as usize];
+        }
+        self.dist_cm = dist;
         self.apply_light_and_noise(view.light, gray, depth);
     }
 
     /// Where `p`'s head is drawn for `head`, or None when it is not in front of the camera.
     pub fn head_layout(&self, head: HeadPose, p: &PersonPose) -> Option<HeadLayout> {
-        let z = p.look.height - 0.11;
+        let z = p.face_height();
         let at = self.camera.project(head, p.x, p.y, z)?;
         Some(HeadLayout { u: at.u, v: at.v, rx: 0.085 * at.scale, ry: 0.115 * at.scale, scale: at.scale })
     }
 
-    fn draw_person(&self, head: HeadPose, p: &PersonPose, gray: &mut [u8], depth: &mut [u8]) {
+    fn draw_person(&self, head: HeadPose, p: &PersonPose, gray: &mut [u8], dist: &mut [u16]) {
         let Some(feet) = self.camera.project(head, p.x, p.y, 0.0) else { return };
         let n = self.camera.frame_size as f32;
         let s = feet.scale;
@@ -120,11 +135,9 @@ impl Renderer {
         if feet.u + 0.6 * s < 0.0 || feet.u - 0.6 * s > n {
             return;
         }
-        let range = self.sensor.depth_range_m;
         let d = p.distance();
-        let (q_body, q_head, q_hand) =
-            (depth_code(d, range), depth_code(d - 0.05, range), depth_code((d - 0.3).max(0.3), range));
-        let mut canvas = Canvas { n: self.camera.frame_size, gray, depth };
+        let (q_body, q_head, q_hand) = (centimetres(d), centimetres(d - 0.05), centimetres((d - 0.3).max(0.25)));
+        let mut canvas = Canvas { n: self.camera.frame_size, gray, dist };
         let h = p.look.height;
         let row = |z: f32| feet.v - (z * s);
         let (u, clothes) = (feet.u, p.look.clothes);
@@ -225,8 +238,7 @@ impl Renderer {
             let noise = &self.depth_noise[off..off + chunk];
             for (d, &z) in depth[start..start + chunk].iter_mut().zip(noise) {
                 if *d < 255 {
-                    // Noise grows with distance (code + 13 is proportional to metres).
-                    let v = *d as f32 + z * (*d as f32 + 13.0);
+                    let v = *d as f32 + z * (*d as f32 + self.code_offset);
                     *d = v.round().clamp(0.0, 254.0) as u8;
                 }
             }
@@ -248,19 +260,20 @@ fn normal(rng: &mut ChaCha8Rng) -> f32 {
 }
 
 /// One frame being drawn: shapes are written where they are nearer than what
-/// is there (the depth test), so furniture in front of a person hides them.
+/// is there (the depth test, in centimetres), so furniture in front of a
+/// person hides them.
 struct Canvas<'a> {
     n: usize,
     gray: &'a mut [u8],
-    depth: &'a mut [u8],
+    dist: &'a mut [u16],
 }
 
 impl Canvas<'_> {
-    fn put(&mut self, x: usize, y: usize, shade: u8, q: u8) {
+    fn put(&mut self, x: usize, y: usize, shade: u8, q: u16) {
         let i = y * self.n + x;
-        if q <= self.depth[i] {
+        if q <= self.dist[i] {
             self.gray[i] = shade;
-            self.depth[i] = q;
+            self.dist[i] = q;
         }
     }
 
@@ -269,7 +282,7 @@ impl Canvas<'_> {
         (lo.round().clamp(0.0, n) as usize, hi.round().clamp(0.0, n) as usize)
     }
 
-    fn rect(&mut self, x0: f32, y0: f32, x1: f32, y1: f32, shade: u8, q: u8) {
+    fn rect(&mut self, x0: f32, y0: f32, x1: f32, y1: f32, shade: u8, q: u16) {
         let (c0, c1) = self.clip(x0, x1.max(x0 + 1.0));
         let (r0, r1) = self.clip(y0, y1.max(y0 + 1.0));
         for y in r0..r1 {
@@ -280,17 +293,17 @@ impl Canvas<'_> {
     }
 
     /// A filled ellipse; at least its centre pixel, however small.
-    fn ellipse(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, shade: u8, q: u8) {
+    fn ellipse(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, shade: u8, q: u16) {
         self.ellipse_rows(cx, cy, rx, ry, cy - ry, cy + ry, shade, q);
     }
 
     /// The lower half of an ellipse: a smile.
-    fn lower_half_ellipse(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, shade: u8, q: u8) {
+    fn lower_half_ellipse(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, shade: u8, q: u16) {
         self.ellipse_rows(cx, cy, rx, ry, cy, cy + ry, shade, q);
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn ellipse_rows(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, top: f32, bottom: f32, shade: u8, q: u8) {
+    fn ellipse_rows(&mut self, cx: f32, cy: f32, rx: f32, ry: f32, top: f32, bottom: f32, shade: u8, q: u16) {
         let (rx, ry) = (rx.max(0.5), ry.max(0.5));
         let (r0, r1) = self.clip(top.floor(), bottom.ceil() + 1.0);
         let mut drew = false;
@@ -311,11 +324,6 @@ impl Canvas<'_> {
             self.put(x as usize, y as usize, shade, q);
         }
     }
-}
-
-/// For tests and the evaluator: is a projected point within the frame.
-pub fn visible(camera: &Camera, p: Option<Projected>) -> bool {
-    p.is_some_and(|p| camera.in_frame(&p))
 }
 
 #[cfg(test)]

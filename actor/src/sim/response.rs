@@ -15,10 +15,16 @@ use hri_common::Action;
 pub const NEAR_M: f32 = 1.5;
 /// Beyond this distance a person is distant (the wave-hand scenes of Fig. 8).
 pub const FAR_M: f32 = 3.5;
-/// The robot's hand reaches a person this close, in front of it, metres.
-pub const REACH_M: f32 = 1.2;
-/// Half-width of "in front of the robot" for a handshake, metres.
-pub const REACH_HALF_WIDTH_M: f32 = 0.6;
+/// "In front of the robot" (paper 5.3), where a person can take its hand
+/// (stepping up to it): at most this far ahead, metres...
+pub const REACH_M: f32 = 1.5;
+/// ... and at most this far to either side, metres.
+pub const REACH_HALF_WIDTH_M: f32 = 0.8;
+/// The robot holds its hand out this long (paper 4.1: "waits at that position
+/// for three seconds"); a person who takes it holds it as long.
+pub const HANDSHAKE_S: u8 = 3;
+/// A person shaking hands looks at the robot at least this long, seconds.
+pub const HANDSHAKE_ATTENTION_S: u8 = 5;
 /// The robot senses people (sound, motion; paper 4.1) within this distance and
 /// can turn to them (LTH, H, HS track the nearest one), metres.
 pub const SENSE_RANGE_M: f32 = 6.0;
@@ -95,10 +101,20 @@ pub fn engagement_factor(engagement: f32) -> f32 {
     0.4 + 0.6 * engagement.clamp(0.0, 1.0)
 }
 
-/// The habituation factor for directing `action` at `p` now.
-pub fn habituation(p: &Person, action: Action) -> f32 {
-    let repeats = if p.last_action == Some(action) { p.repeats as i32 + 1 } else { 0 };
-    HABITUATION.powi(repeats)
+/// How many times in a row, just before step `step`, the robot directed
+/// `action` at `p`: the count goes on only over consecutive steps with the
+/// same action; a step without it (another action, another person, a Wait)
+/// starts it again.
+pub fn repeats_before(p: &Person, action: Action, step: u64) -> u8 {
+    match p.last_action {
+        Some(a) if a == action && p.last_targeted_step + 1 == step => p.repeats.saturating_add(1),
+        _ => 0,
+    }
+}
+
+/// The habituation factor for directing `action` at `p` at step `step`.
+pub fn habituation(p: &Person, action: Action, step: u64) -> f32 {
+    HABITUATION.powi(repeats_before(p, action, step) as i32)
 }
 
 /// Probability that an attentive person also smiles during the step.
@@ -113,17 +129,21 @@ pub const SMILE_WITH_HANDSHAKE: f32 = 0.8;
 /// high for a close person who looks at the robot and is engaged (paper 5.3:
 /// HS when "people were not only standing in front of the robot but also
 /// looking at it"), low otherwise, never for someone out of reach.
-pub fn handshake_probability(p: &Person, looking: bool) -> f32 {
-    if !within_reach(p) {
+pub fn handshake_probability(p: &Person, looking: bool, step: u64) -> f32 {
+    if !in_front_of_robot(p.x, p.y) {
         return 0.0;
     }
     let base = if looking { 0.9 } else { 0.3 };
     let greeted = if p.greeted { AFTER_GREETING } else { 1.0 };
-    base * (0.3 + 0.7 * p.engagement.clamp(0.0, 1.0)) * receptiveness(p) * habituation(p, Action::Handshake) * greeted
+    base * (0.3 + 0.7 * p.engagement.clamp(0.0, 1.0))
+        * receptiveness(p)
+        * habituation(p, Action::Handshake, step)
+        * greeted
 }
 
-pub fn within_reach(p: &Person) -> bool {
-    p.y > 0.0 && p.y <= REACH_M && p.x.abs() <= REACH_HALF_WIDTH_M
+/// Whether the floor point (x, y) is in front of the robot, within reach of its hand.
+pub fn in_front_of_robot(x: f32, y: f32) -> bool {
+    y > 0.0 && y <= REACH_M && x.abs() <= REACH_HALF_WIDTH_M
 }
 
 /// Engagement gained by paying attention to the robot's action.
@@ -153,8 +173,9 @@ pub fn glance_per_second(p: &Person) -> f32 {
 }
 
 pub fn smile_per_second(p: &Person) -> f32 {
-    match p.activity {
-        Activity::Talking => 0.06,
+    match (p.activity, p.intent) {
+        (_, Intent::Leaving) => 0.01,
+        (Activity::Talking, _) => 0.06,
         _ => 0.01,
     }
 }

@@ -196,8 +196,12 @@ impl SceneConfig {
                 bad(key, format!("must be in [{lo}, {hi}], got {v}"))
             }
         };
-        if self.name.trim().is_empty() {
-            return bad("name", "must not be empty".into());
+        // The name becomes a folder name (`hri-actor test-set`): keep it to one path component.
+        if self.name.is_empty()
+            || self.name.len() > 64
+            || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return bad("name", format!("must be 1-64 letters, digits, '-' or '_', got {:?}", self.name));
         }
         let a = &self.area;
         range("area.width_m", a.width_m, 2.0, 40.0)?;
@@ -208,13 +212,22 @@ impl SceneConfig {
         }
         let r = &self.arrivals;
         range("arrivals.parties_per_minute", r.parties_per_minute, 0.0, 60.0)?;
-        if r.party_size_weights.iter().any(|w| !w.is_finite() || *w < 0.0)
+        if r.party_size_weights.iter().any(|w| !w.is_finite() || !(0.0..=1e6).contains(w))
             || r.party_size_weights.iter().sum::<f32>() <= 0.0
         {
-            return bad("arrivals.party_size_weights", "must be four weights >= 0, not all zero".into());
+            return bad("arrivals.party_size_weights", "must be four weights in [0, 1e6], not all zero".into());
         }
         if !(1..=32).contains(&r.max_people) {
             return bad("arrivals.max_people", format!("must be in [1, 32], got {}", r.max_people));
+        }
+        if r.parties_per_minute > 0.0 && !(0..r.max_people.min(4)).any(|k| r.party_size_weights[k] > 0.0) {
+            return bad(
+                "arrivals.max_people",
+                format!(
+                    "is {}: smaller than every party size with a weight, so nobody could ever arrive",
+                    r.max_people
+                ),
+            );
         }
         let p = &self.people;
         range("people.pass_weight", p.pass_weight, 0.0, 1e6)?;
@@ -312,6 +325,15 @@ mod tests {
         c = SceneConfig::preset("reception").unwrap();
         c.sensor.gray_noise = f32::NAN;
         assert!(c.validate("x").unwrap_err().to_string().contains("sensor.gray_noise"));
+        c = SceneConfig::preset("reception").unwrap();
+        c.arrivals.max_people = 1;
+        c.arrivals.party_size_weights = [0.0, 1.0, 1.0, 0.0];
+        assert!(c.validate("x").unwrap_err().to_string().contains("nobody could ever arrive"));
+        c.arrivals.party_size_weights = [1e30, 1.0, 1.0, 0.0];
+        assert!(c.validate("x").unwrap_err().to_string().contains("party_size_weights"));
+        c = SceneConfig::preset("reception").unwrap();
+        c.name = "../elsewhere".into();
+        assert!(c.validate("x").unwrap_err().to_string().contains("`name`"));
     }
 
     #[test]

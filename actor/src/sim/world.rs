@@ -5,7 +5,7 @@
 //! ([`World::tick`]), and [`World::end_step`] lets people change their minds.
 
 use super::camera::{pitch_towards, HeadPose, FIELD_OF_VIEW, HEAD_PITCH_DOWN, HEAD_YAW_LIMIT, WAIT_PITCH_UP};
-use super::person::{Activity, Appearance, Intent, Person};
+use super::person::{Activity, Appearance, Facing, Intent, Person};
 use super::render::FrameView;
 use super::response::{self as model, zone};
 use super::scene_config::SceneConfig;
@@ -15,6 +15,12 @@ use rand_chacha::ChaCha8Rng;
 
 /// One frame per second, a state's 8 frames per step (DESIGN 8).
 pub const SECONDS_PER_STEP: usize = FRAMES_PER_STATE;
+
+/// A counter for something that lasts `s` seconds from the step's first
+/// frame: counters count down at the start of each second, before its frame.
+fn for_seconds(s: u8) -> u8 {
+    s + 1
+}
 
 /// What the robot's head does during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +52,7 @@ pub struct World {
     pub head: HeadPose,
     /// Seconds since the world was created.
     pub time_s: u64,
+    step_count: u64,
     next_id: u32,
     next_group: u32,
     light_level: f32,
@@ -54,6 +61,11 @@ pub struct World {
 }
 
 impl World {
+    /// Interaction steps begun so far.
+    pub fn steps(&self) -> u64 {
+        self.step_count
+    }
+
     pub fn new(config: SceneConfig, seed: u64) -> World {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(0x0077_6f72_6c64); // "world"
@@ -63,6 +75,7 @@ impl World {
             people: Vec::new(),
             head: HeadPose::default(),
             time_s: 0,
+            step_count: 0,
             next_id: 0,
             next_group: 0,
             light_level: 1.0,
@@ -79,8 +92,15 @@ impl World {
     pub fn reset(&mut self) {
         self.people.clear();
         self.head = HeadPose::default();
-        for _ in 0..self.config.episode.warmup_s {
+        // The place lives as it does between the robot's steps: people also
+        // leave the robot, finish their calls.
+        let idle =
+            StepPlan { action: Action::Wait, target: None, head: HeadGoal::Hold, attended: vec![], handshake_by: None };
+        for s in 1..=self.config.episode.warmup_s {
             self.tick(HeadGoal::Hold);
+            if s % SECONDS_PER_STEP == 0 {
+                self.end_step(&idle);
+            }
         }
     }
 
@@ -98,6 +118,8 @@ impl World {
 
     /// Starts a step with `action`: where the head goes, and who responds how.
     pub fn begin_step(&mut self, action: Action) -> StepPlan {
+        self.step_count += 1;
+        let step = self.step_count;
         let target = match action {
             Action::Wait => None,
             _ => self.nearest_sensed(),
@@ -122,18 +144,22 @@ impl World {
             } else {
                 0.0
             };
-            let habit = if targeted { model::habituation(p, action) } else { 1.0 };
+            let habit = if targeted { model::habituation(p, action, step) } else { 1.0 };
             let attend = gain * model::receptiveness(p) * model::engagement_factor(p.engagement) * habit;
-            let looking = p.facing() == super::person::Facing::Robot;
-            let hand =
-                if targeted && action == Action::Handshake { model::handshake_probability(p, looking) } else { 0.0 };
+            let looking = p.facing() == Facing::Robot;
+            let hand = if targeted && action == Action::Handshake {
+                model::handshake_probability(p, looking, step)
+            } else {
+                0.0
+            };
             let (u_attend, u_smile, u_hand, u_hand_smile) = (
                 self.rng.random::<f32>(),
                 self.rng.random::<f32>(),
                 self.rng.random::<f32>(),
                 self.rng.random::<f32>(),
             );
-            let (dur, smile_dur) = (self.rng.random_range(3..=6u8), self.rng.random_range(2..=4u8));
+            let (dur, smile_dur) =
+                (for_seconds(self.rng.random_range(3..=6u8)), for_seconds(self.rng.random_range(2..=4u8)));
             let p = &mut self.people[i];
             if u_attend < attend {
                 p.attention_ticks = p.attention_ticks.max(dur);
@@ -147,20 +173,17 @@ impl World {
             }
             if u_hand < hand {
                 // The robot holds its arm up for three seconds (paper 4.1).
-                p.hand_ticks = 3;
-                p.attention_ticks = p.attention_ticks.max(5);
+                p.hand_ticks = for_seconds(model::HANDSHAKE_S);
+                p.attention_ticks = p.attention_ticks.max(for_seconds(model::HANDSHAKE_ATTENTION_S));
                 if u_hand_smile < model::SMILE_WITH_HANDSHAKE {
-                    p.smile_ticks = p.smile_ticks.max(smile_dur + 1);
+                    p.smile_ticks = p.smile_ticks.max(smile_dur);
                 }
                 plan.handshake_by = Some(p.id);
             }
             if targeted {
-                if p.last_action == Some(action) {
-                    p.repeats = p.repeats.saturating_add(1);
-                } else {
-                    p.last_action = Some(action);
-                    p.repeats = 0;
-                }
+                p.repeats = model::repeats_before(p, action, step);
+                p.last_action = Some(action);
+                p.last_targeted_step = step;
             }
         }
         plan
@@ -241,7 +264,13 @@ impl World {
                         (p.x, p.y) = p.goal;
                         match p.intent {
                             Intent::Approaching => p.intent = Intent::InFront,
-                            Intent::Lingering => p.arrived = true,
+                            Intent::Lingering => {
+                                p.arrived = true;
+                                if let Some((cx, _)) = p.party_centre {
+                                    // Turn to the others of the party.
+                                    p.side_sign = if cx >= p.x { 1.0 } else { -1.0 };
+                                }
+                            }
                             _ => {}
                         }
                     } else {
@@ -264,7 +293,7 @@ impl World {
                 if let Some(p) = self.people.iter().find(|p| p.id == id) {
                     self.head = HeadPose {
                         yaw: p.bearing().clamp(-HEAD_YAW_LIMIT, HEAD_YAW_LIMIT),
-                        pitch: pitch_towards(p.look.height - 0.11, p.distance()),
+                        pitch: pitch_towards(p.face_height(), p.distance()),
                     };
                 }
             }
@@ -288,12 +317,14 @@ impl World {
         (x.clamp(-1.2, 1.2), self.rng.random_range(0.7..1.0) + 0.15 * k as f32)
     }
 
-    /// Where person `i` walks out: to the nearer side, or away to the back when straight ahead.
+    /// Where person `i` walks out: to the nearer side, or away to the back when
+    /// straight ahead. A party decides from its centre, so it leaves together.
     fn exit_for(&self, i: usize) -> (f32, f32) {
         let p = &self.people[i];
         let (half_w, depth) = (self.config.area.width_m / 2.0, self.config.area.depth_m);
-        if p.x.abs() >= 0.5 {
-            (p.x.signum() * (half_w + 2.0), p.y)
+        let (cx, _) = p.party_centre.unwrap_or((p.x, p.y));
+        if cx.abs() >= 0.5 {
+            (cx.signum() * (half_w + 2.0), p.y)
         } else {
             (p.x, depth + 2.0)
         }
@@ -336,7 +367,9 @@ impl World {
             gazing: false,
             greeted: false,
             last_action: None,
+            last_targeted_step: 0,
             repeats: 0,
+            party_centre: None,
             leave_at: u64::MAX,
             arrived: false,
             stride_phase: self.rng.random_range(0.0..std::f32::consts::TAU),
@@ -399,13 +432,12 @@ impl World {
                 }
                 Intent::Approaching => p.goal = front,
                 _ => {
-                    let angle = std::f32::consts::TAU * k as f32 / size as f32;
-                    p.goal = (
-                        spot.0 + 0.5 * angle.cos() * (size > 1) as u8 as f32,
-                        spot.1 + 0.4 * angle.sin() * (size > 1) as u8 as f32,
-                    );
-                    // Talkers turn to the middle of their group.
-                    p.side_sign = if angle.cos() > 0.0 { -1.0 } else { 1.0 };
+                    // A party stands in a small circle around the spot.
+                    let (angle, r) = (std::f32::consts::TAU * k as f32 / size as f32, if size > 1 { 1.0 } else { 0.0 });
+                    p.goal = (spot.0 + 0.5 * r * angle.cos(), spot.1 + 0.4 * r * angle.sin());
+                    if size > 1 {
+                        p.party_centre = Some(spot);
+                    }
                 }
             }
             self.people.push(p);
@@ -424,4 +456,86 @@ fn weighted(rng: &mut ChaCha8Rng, weights: &[f32]) -> usize {
         u -= w;
     }
     weights.iter().rposition(|w| *w > 0.0).unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quiet_world(seed: u64) -> World {
+        let mut c = SceneConfig::preset("reception").unwrap();
+        c.arrivals.parties_per_minute = 0.0;
+        World::new(c, seed)
+    }
+
+    /// One engaged, free person standing in front of the robot.
+    fn visitor(world: &mut World) -> u32 {
+        let mut p = world.new_person(0.0, 1.0, Intent::InFront, Activity::Free);
+        p.engagement = 0.8;
+        let id = p.id;
+        world.people.push(p);
+        id
+    }
+
+    #[test]
+    fn people_respond_less_to_the_same_action_again_and_again() {
+        // Over many seeded worlds: how often the visitor attends to the 1st and
+        // to the 4th LTH in a row, and to an LTH after a wave (no longer in a row).
+        let (mut first, mut fourth, mut after_break) = (0, 0, 0);
+        for seed in 0..400 {
+            let mut w = quiet_world(seed);
+            let id = visitor(&mut w);
+            let attended = |w: &mut World, a: Action| {
+                let plan = w.begin_step(a);
+                for _ in 0..SECONDS_PER_STEP {
+                    w.tick(plan.head);
+                }
+                w.people[0].engagement = 0.8; // keep engagement fixed: only habituation varies
+                plan.attended.contains(&id)
+            };
+            first += attended(&mut w, Action::LookTowardsHuman) as usize;
+            attended(&mut w, Action::LookTowardsHuman);
+            attended(&mut w, Action::LookTowardsHuman);
+            fourth += attended(&mut w, Action::LookTowardsHuman) as usize;
+            attended(&mut w, Action::WaveHand);
+            after_break += attended(&mut w, Action::LookTowardsHuman) as usize;
+        }
+        // Expected: 0.55 x 0.88 = 0.48 at first, 1/8 of that at the 4th, back after the break.
+        assert!((150..240).contains(&first), "{first}");
+        assert!(fourth * 4 < first, "{fourth} vs {first}");
+        assert!(after_break * 10 > first * 7, "{after_break} vs {first}");
+    }
+
+    #[test]
+    fn a_party_gathers_faces_its_centre_and_leaves_together() {
+        let mut c = SceneConfig::preset("common-room").unwrap();
+        c.arrivals.parties_per_minute = 60.0;
+        c.arrivals.party_size_weights = [0.0, 0.0, 1.0, 0.0];
+        c.people.pass_weight = 0.0;
+        c.people.approach_weight = 0.0;
+        c.people.linger_weight = 1.0;
+        c.people.linger_minutes = [1.0, 1.0];
+        c.arrivals.max_people = 3;
+        let mut w = World::new(c, 4);
+        while w.people.len() < 3 {
+            w.tick(HeadGoal::Hold);
+        }
+        w.config.arrivals.parties_per_minute = 0.0;
+        let group = w.people[0].group;
+        assert!(group.is_some() && w.people.iter().all(|p| p.group == group));
+        for _ in 0..30 {
+            w.tick(HeadGoal::Hold);
+        }
+        let centre = w.people[0].party_centre.unwrap();
+        for p in &w.people {
+            assert!(p.arrived && p.activity == Activity::Talking);
+            assert_eq!(p.side_sign, if centre.0 >= p.x { 1.0 } else { -1.0 });
+        }
+        while w.time_s < 62 {
+            w.tick(HeadGoal::Hold);
+        }
+        let goals: Vec<f32> = w.people.iter().map(|p| p.goal.0.signum()).collect();
+        assert!(w.people.len() == 3 && w.people.iter().all(|p| p.intent == Intent::Leaving));
+        assert!(goals.windows(2).all(|g| g[0] == g[1]) || w.people.iter().all(|p| p.goal.1 > 7.0), "{goals:?}");
+    }
 }
