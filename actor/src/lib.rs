@@ -11,11 +11,12 @@
 //! - [`toy_scene`]: a minimal synthetic world whose event rules are known,
 //!   used by the learning tests.
 //!
-//! The epsilon schedule, the outbox and the weight follower come with the
-//! fleet issue.
+//! - [`fleet`]: the actor in the fleet: epsilon schedule, outbox, uplink,
+//!   weights follower.
 
 pub mod contact_sheet;
 pub mod env;
+pub mod fleet;
 pub mod policy;
 pub mod record;
 pub mod sim;

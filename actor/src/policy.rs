@@ -3,18 +3,21 @@
 
 use hri_common::model::greedy::{greedy_action, GreedyMode};
 use hri_common::model::input::frames_tensor;
-use hri_common::model::weights::load_weights;
+use hri_common::model::weights::{decode_weights, load_weights, TensorMap, WeightsMeta};
 use hri_common::model::{DualQnet, Modality, ModelError, NetKind, NetParams, Stream, TrunkDims};
 use hri_common::{Action, State, NUM_ACTIONS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
-/// One decision: the action, and whether it was the greedy one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// One decision: the action, whether it was the greedy one, the epsilon in
+/// force and the weights version acted with (0: no weights, random).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Choice {
     pub action: Action,
     pub greedy: bool,
+    pub epsilon: f64,
+    pub version: u64,
 }
 
 pub trait Policy {
@@ -45,7 +48,7 @@ impl RandomPolicy {
 impl Policy for RandomPolicy {
     fn choose(&mut self, _state: &State) -> Result<Choice, ModelError> {
         let action = Action::from_index(self.rng.random_range(0..NUM_ACTIONS)).expect("index < 4");
-        Ok(Choice { action, greedy: false })
+        Ok(Choice { action, greedy: false, epsilon: 1.0, version: 0 })
     }
 
     fn version(&self) -> u64 {
@@ -67,21 +70,29 @@ impl QnetPolicy {
     /// Loads a Qnet weights file (e.g. a checkpoint's `qnet.safetensors`).
     pub fn from_file(path: &Path, epsilon: f64, seed: u64) -> Result<QnetPolicy, ModelError> {
         let (meta, tensors) = load_weights(path)?;
-        if meta.net != NetKind::Qnet {
-            return Err(ModelError::BadWeightsFile {
-                source_name: path.display().to_string(),
-                reason: format!("holds a {}, not a qnet", meta.net.name()),
-            });
-        }
-        let params = NetParams::new(NetKind::Qnet, TrunkDims::new(meta.frame_size)?, 0)?;
-        params.import(&tensors, &path.display().to_string())?;
-        Ok(QnetPolicy {
-            qnet: params.build_qnet()?,
-            version: meta.version,
-            epsilon,
-            mode: GreedyMode::Fused,
-            rng: policy_rng(seed),
-        })
+        let (qnet, version) = build_qnet(meta, &tensors, &path.display().to_string())?;
+        Ok(QnetPolicy { qnet, version, epsilon, mode: GreedyMode::Fused, rng: policy_rng(seed) })
+    }
+
+    /// A policy from a safetensors payload (the learner's broadcast).
+    pub fn from_bytes(bytes: &[u8], source: &str, epsilon: f64, seed: u64) -> Result<QnetPolicy, ModelError> {
+        let (qnet, version) = checked_qnet(bytes, source)?;
+        Ok(QnetPolicy { qnet, version, epsilon, mode: GreedyMode::Fused, rng: policy_rng(seed) })
+    }
+
+    /// A policy acting with `qnet` (weights `version`).
+    pub fn new(qnet: DualQnet, version: u64, epsilon: f64, seed: u64) -> QnetPolicy {
+        QnetPolicy { qnet, version, epsilon, mode: GreedyMode::Fused, rng: policy_rng(seed) }
+    }
+
+    /// Swaps in other weights, keeping the random stream and epsilon.
+    pub fn swap(&mut self, qnet: DualQnet, version: u64) {
+        self.qnet = qnet;
+        self.version = version;
+    }
+
+    pub fn set_epsilon(&mut self, epsilon: f64) {
+        self.epsilon = epsilon.clamp(0.0, 1.0);
     }
 
     pub fn frame_size(&self) -> usize {
@@ -94,15 +105,34 @@ impl QnetPolicy {
     }
 }
 
+/// Decodes and checks Qnet weights (names, shapes, finite values) and builds the net.
+pub fn checked_qnet(bytes: &[u8], source: &str) -> Result<(DualQnet, u64), ModelError> {
+    let (meta, tensors) = decode_weights(bytes, source)?;
+    build_qnet(meta, &tensors, source)
+}
+
+fn build_qnet(meta: WeightsMeta, tensors: &TensorMap, source: &str) -> Result<(DualQnet, u64), ModelError> {
+    if meta.net != NetKind::Qnet {
+        return Err(ModelError::BadWeightsFile {
+            source_name: source.to_string(),
+            reason: format!("holds a {}, not a qnet", meta.net.name()),
+        });
+    }
+    let params = NetParams::new(NetKind::Qnet, TrunkDims::new(meta.frame_size)?, 0)?;
+    params.import(tensors, source)?;
+    Ok((params.build_qnet()?, meta.version))
+}
+
 impl Policy for QnetPolicy {
     fn choose(&mut self, state: &State) -> Result<Choice, ModelError> {
         if self.epsilon > 0.0 && self.rng.random_bool(self.epsilon.min(1.0)) {
             let action = Action::from_index(self.rng.random_range(0..NUM_ACTIONS)).expect("index < 4");
-            return Ok(Choice { action, greedy: false });
+            return Ok(Choice { action, greedy: false, epsilon: self.epsilon, version: self.version });
         }
         let gray = self.q(Stream::Gray, state, Modality::Gray)?;
         let depth = self.q(Stream::Depth, state, Modality::Depth)?;
-        Ok(Choice { action: greedy_action(self.mode, gray, depth, &mut self.rng), greedy: true })
+        let action = greedy_action(self.mode, gray, depth, &mut self.rng);
+        Ok(Choice { action, greedy: true, epsilon: self.epsilon, version: self.version })
     }
 
     fn version(&self) -> u64 {

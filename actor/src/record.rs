@@ -1,7 +1,7 @@
 //! Recording: run an environment with a policy and write every step to a dataset folder.
 
 use crate::env::{EnvError, Environment};
-use crate::policy::Policy;
+use crate::policy::{Choice, Policy};
 use hri_common::dataset::{DatasetError, DatasetWriter};
 use hri_common::model::ModelError;
 use hri_common::{Action, Step, NUM_ACTIONS};
@@ -14,6 +14,11 @@ pub enum RecordError {
     Dataset(#[from] DatasetError),
     #[error("policy failed: {0}")]
     Policy(#[from] ModelError),
+    /// The sink asked to stop (a shutdown signal): not a failure.
+    #[error("stopped")]
+    Stopped,
+    #[error("{0}")]
+    Sink(String),
 }
 
 /// What a recording wrote.
@@ -31,6 +36,8 @@ pub struct RecordSummary {
     pub labels: [usize; NUM_ACTIONS],
     /// True when the environment ran out (playback) before `steps`.
     pub exhausted: bool,
+    /// True when the sink asked to stop (a shutdown) before `steps`.
+    pub stopped: bool,
 }
 
 /// Runs `policy` in `env` for up to `steps` steps, writing each to `writer`.
@@ -40,7 +47,7 @@ pub fn record(
     steps: usize,
     writer: &mut DatasetWriter,
 ) -> Result<RecordSummary, RecordError> {
-    run_policy(env, policy, steps, &mut |step| Ok(writer.write_step(&step)?))
+    run_policy(env, policy, steps, &mut |step, _| Ok(writer.write_step(&step)?))
 }
 
 /// Runs `policy` in `env` for up to `steps` steps and returns the steps.
@@ -50,7 +57,7 @@ pub fn collect(
     steps: usize,
 ) -> Result<(Vec<Step>, RecordSummary), RecordError> {
     let mut out = Vec::with_capacity(steps);
-    let summary = run_policy(env, policy, steps, &mut |step| {
+    let summary = run_policy(env, policy, steps, &mut |step, _| {
         out.push(step);
         Ok(())
     })?;
@@ -58,14 +65,14 @@ pub fn collect(
 }
 
 /// The interaction loop: runs `policy` in `env` for up to `steps` steps and
-/// hands each step to `sink`. Episodes are numbered from 0 in the order they
+/// hands each step, with the policy's choice, to `sink`. Episodes are numbered from 0 in the order they
 /// start; the last step handed over always ends its episode, so a recording
 /// never holds a step whose successor is missing.
 pub fn run_policy(
     env: &mut dyn Environment,
     policy: &mut dyn Policy,
     steps: usize,
-    sink: &mut dyn FnMut(Step) -> Result<(), RecordError>,
+    sink: &mut dyn FnMut(Step, Choice) -> Result<(), RecordError>,
 ) -> Result<RecordSummary, RecordError> {
     let mut summary = RecordSummary::default();
     if steps == 0 {
@@ -83,15 +90,26 @@ pub fn run_policy(
         let out = env.step(choice.action)?;
         let last = summary.steps + 1 == steps;
         let terminal = out.terminal || last;
-        sink(Step {
-            episode,
-            index,
-            state: obs.state,
-            action: out.executed,
-            events: out.events,
-            terminal,
-            label: obs.label,
-        })?;
+        let handed = sink(
+            Step {
+                episode,
+                index,
+                state: obs.state,
+                action: out.executed,
+                events: out.events,
+                terminal,
+                label: obs.label,
+            },
+            choice,
+        );
+        match handed {
+            Ok(()) => {}
+            Err(RecordError::Stopped) => {
+                summary.stopped = true;
+                break;
+            }
+            Err(e) => return Err(e),
+        }
         if let Some(label) = obs.label {
             summary.labels[label.index()] += 1;
         }

@@ -7,9 +7,11 @@
 //! - [`reward`]: the reward function g (strict / neutral / kind / custom tables)
 //!   and the direct reward of the Qnet_d baseline.
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
+//! - [`fleet`]: the fleet's key space, wire format and messages (no sockets).
 //! - [`telemetry`]: the `tracing` set-up every binary uses.
 
 pub mod dataset;
+pub mod fleet;
 pub mod interaction;
 pub mod model;
 pub mod reward;

@@ -125,14 +125,22 @@ pub fn has_checkpoint(out: &Path) -> bool {
     out.join(LATEST_FILE).exists()
 }
 
-/// The newest complete checkpoint under `out`, or `None` when there is none yet.
-pub fn load_latest(out: &Path) -> Result<Option<Checkpoint>> {
+/// The folder of the newest complete checkpoint under `out`, if any.
+pub fn latest_dir(out: &Path) -> Result<Option<PathBuf>> {
     let latest = out.join(LATEST_FILE);
     if !latest.exists() {
         return Ok(None);
     }
     let rel = std::fs::read_to_string(&latest).map_err(io(&latest))?;
-    load_checkpoint(&out.join(rel.trim())).map(Some)
+    Ok(Some(out.join(rel.trim())))
+}
+
+/// The newest complete checkpoint under `out`, or `None` when there is none yet.
+pub fn load_latest(out: &Path) -> Result<Option<Checkpoint>> {
+    match latest_dir(out)? {
+        Some(dir) => load_checkpoint(&dir).map(Some),
+        None => Ok(None),
+    }
 }
 
 /// Reads one checkpoint folder, checking every file.

@@ -24,6 +24,18 @@ pub enum LearnerError {
 
     #[error("invalid training configuration: {0}")]
     Config(String),
+
+    #[error(transparent)]
+    Log(#[from] crate::replay_service::log::LogError),
+
+    #[error(transparent)]
+    Wire(#[from] hri_common::fleet::WireError),
+
+    #[error(transparent)]
+    Session(#[from] hri_broker::SessionError),
+
+    #[error("zenoh: {0}")]
+    Zenoh(String),
 }
 
 pub type Result<T, E = LearnerError> = std::result::Result<T, E>;

@@ -6,7 +6,9 @@
 //!   optimiser steps, weight import/export), and the candle backend;
 //! - [`trainer`]: Algorithm 1's learning phase, written once over any backend;
 //! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
-//! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder.
+//! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder;
+//! - [`live`]: the fleet's learner, episodic mode, over the replay service;
+//! - [`replay_service`]: the fleet's replay service (store, durable log, Zenoh front).
 //!
 //! The binary `hri-learner` (in `src/bin`) only parses arguments and calls [`offline`].
 
@@ -15,8 +17,10 @@ pub mod bellman;
 pub mod checkpoint;
 pub mod config;
 pub mod error;
+pub mod live;
 pub mod offline;
 pub mod replay_memory;
+pub mod replay_service;
 pub mod stats;
 pub mod trainer;
 

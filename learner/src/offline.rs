@@ -68,48 +68,65 @@ pub fn train_offline(run: &OfflineRun) -> Result<OfflineOutcome> {
     }
     info!(steps = memory.len(), sampleable = memory.sampleable(), frame_size, "replay memory ready");
 
-    let mut backend = CandleBackend::new(run.config.frame_size, run.config.seed)?;
-    let mut history = Vec::new();
-    let mut resumed_from = None;
-    let mut trainer = match if run.resume { load_latest(&run.out)? } else { None } {
+    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume)?;
+    let mut checkpoint = None;
+    while trainer.progress().episodes_done < run.episodes {
+        let stats = trainer.learning_phase(&memory)?;
+        history.push(stats);
+        let dir = save_progress(&run.out, &trainer, &run.config, &history)?;
+        info!(episode = trainer.progress().episodes_done, of = run.episodes, checkpoint = %dir.display(), "checkpoint written");
+        checkpoint = Some(dir);
+    }
+    Ok(OfflineOutcome { history, resumed_from, steps_in_memory: memory.len(), checkpoint })
+}
+
+/// A trainer for `config`: resumed from the newest checkpoint in `out` when
+/// `resume` (refusing one trained with another configuration), fresh
+/// otherwise. Returns it, the history so far and the episode resumed from.
+pub fn start_trainer(
+    out: &std::path::Path,
+    config: &TrainConfig,
+    resume: bool,
+) -> Result<(Trainer<CandleBackend>, Vec<EpisodeStats>, Option<u64>)> {
+    let mut backend = CandleBackend::new(config.frame_size, config.seed)?;
+    match if resume { load_latest(out)? } else { None } {
         Some(ckpt) => {
-            if ckpt.config != run.config {
+            if &ckpt.config != config {
                 return Err(LearnerError::Config(format!(
                     "the checkpoint in {} was trained with another configuration; resume with the same settings or choose a new --out",
-                    run.out.display()
+                    out.display()
                 )));
             }
             if ckpt.backend != backend.name() {
                 warn!(saved_by = %ckpt.backend, now = backend.name(), "resuming a checkpoint written by another backend");
             }
-            backend.import_state(&ckpt.state, &run.out.display().to_string())?;
-            resumed_from = Some(ckpt.progress.episodes_done);
-            history = ckpt.history;
-            info!(episodes_done = ckpt.progress.episodes_done, "resumed from checkpoint");
-            Trainer::resume(backend, run.config.clone(), ckpt.progress)?
+            backend.import_state(&ckpt.state, &out.display().to_string())?;
+            let done = ckpt.progress.episodes_done;
+            info!(episodes_done = done, "resumed from checkpoint");
+            Ok((Trainer::resume(backend, config.clone(), ckpt.progress)?, ckpt.history, Some(done)))
         }
         None => {
-            if !run.resume && has_checkpoint(&run.out) {
-                warn!(out = %run.out.display(), "the output folder holds checkpoints; they will be overwritten (use --resume to continue them)");
+            if !resume && has_checkpoint(out) {
+                warn!(out = %out.display(), "the output folder holds checkpoints; they will be overwritten (use --resume to continue them)");
             }
-            Trainer::new(backend, run.config.clone())?
+            Ok((Trainer::new(backend, config.clone())?, Vec::new(), None))
         }
-    };
-
-    let mut checkpoint = None;
-    while trainer.progress().episodes_done < run.episodes {
-        let stats = trainer.learning_phase(&memory)?;
-        history.push(stats);
-        let ckpt = Checkpoint {
-            backend: trainer.backend().name().to_string(),
-            progress: trainer.progress(),
-            config: run.config.clone(),
-            history: history.clone(),
-            state: trainer.backend().export_state()?,
-        };
-        let dir = save_checkpoint(&run.out, &ckpt)?;
-        info!(episode = trainer.progress().episodes_done, of = run.episodes, checkpoint = %dir.display(), "checkpoint written");
-        checkpoint = Some(dir);
     }
-    Ok(OfflineOutcome { history, resumed_from, steps_in_memory: memory.len(), checkpoint })
+}
+
+/// Writes the trainer's state as the next checkpoint in `out`; returns its folder.
+pub fn save_progress(
+    out: &std::path::Path,
+    trainer: &Trainer<CandleBackend>,
+    config: &TrainConfig,
+    history: &[EpisodeStats],
+) -> Result<PathBuf> {
+    let ckpt = Checkpoint {
+        backend: trainer.backend().name().to_string(),
+        progress: trainer.progress(),
+        config: config.clone(),
+        history: history.to_vec(),
+        state: trainer.backend().export_state()?,
+    };
+    save_checkpoint(out, &ckpt)
 }

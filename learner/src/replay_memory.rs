@@ -15,9 +15,11 @@ use rand::RngCore;
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
 
-/// Identifies a step: (episode, index in the episode).
+/// Identifies a step: its stream (one robot of the fleet; 0 for a dataset),
+/// its episode, and its index in the episode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct StepKey {
+    pub stream: u32,
     pub episode: u32,
     pub index: u32,
 }
@@ -82,13 +84,18 @@ impl InMemoryReplay {
         Ok(m)
     }
 
-    /// Stores a step; a step already stored is refused. The oldest step is
-    /// evicted when the memory is full.
+    /// Stores a step of stream 0 (a dataset); see [`InMemoryReplay::insert_from`].
     pub fn insert(&mut self, step: Step) -> Result<()> {
-        let key = StepKey { episode: step.episode, index: step.index };
+        self.insert_from(0, step)
+    }
+
+    /// Stores a step of `stream` (one robot); a step already stored is
+    /// refused. The oldest step is evicted when the memory is full.
+    pub fn insert_from(&mut self, stream: u32, step: Step) -> Result<()> {
+        let key = StepKey { stream, episode: step.episode, index: step.index };
         if self.by_key.contains_key(&key) {
             return Err(LearnerError::Replay(format!(
-                "step {} of episode {} is already stored",
+                "step {} of episode {} of stream {stream} is already stored",
                 key.index, key.episode
             )));
         }
@@ -122,8 +129,17 @@ impl InMemoryReplay {
         self.evicted
     }
 
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Whether a step is in memory now.
+    pub fn contains(&self, key: StepKey) -> bool {
+        self.by_key.contains_key(&key)
+    }
+
     fn successor(&self, key: StepKey) -> Option<&Stored> {
-        let next = StepKey { episode: key.episode, index: key.index.checked_add(1)? };
+        let next = StepKey { index: key.index.checked_add(1)?, ..key };
         self.by_key.get(&next).map(|&seq| &self.steps[(seq - self.first_seq) as usize])
     }
 
@@ -195,7 +211,7 @@ mod tests {
         let all = m.sample_minibuffer(100, &mut rng).unwrap();
         assert_eq!(all.len(), 4);
         for t in &all {
-            assert!(t.key != StepKey { episode: 1, index: 1 });
+            assert!(t.key != StepKey { stream: 0, episode: 1, index: 1 });
             match t.next_state.as_ref() {
                 Some(next) => assert_eq!(next.gray[0] as u32, t.key.index + 1),
                 None => assert!(t.terminal),

@@ -6,14 +6,19 @@ use hri_actor::contact_sheet::{contact_sheet_scaled, step_caption};
 use hri_actor::env::playback::DatasetPlayback;
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::env::Environment;
+use hri_actor::fleet::{run_actor, ActorRun, EpsilonSchedule, EpsilonScope};
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
 use hri_actor::record::{record, summary_lines};
 use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
 use hri_actor::ToyScene;
+use hri_broker::router::wait_for_shutdown;
+use hri_broker::Endpoints;
 use hri_common::dataset::{DatasetReader, DatasetWriter};
+use hri_common::fleet::RobotId;
 use hri_common::model::PAPER_FRAME_SIZE;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(name = "hri-actor", version, about = "Robot-side commands of the HRI fleet")]
@@ -42,6 +47,9 @@ struct EnvArgs {
     /// The dataset to play back, with --env playback.
     #[arg(long)]
     from: Option<PathBuf>,
+    /// Playback: start again from the first step when the recording ends.
+    #[arg(long)]
+    looping: bool,
     /// Sim and toy: frame side in pixels (at least 100 for the paper's network).
     #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
     frame_size: usize,
@@ -106,6 +114,45 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         min_side: usize,
     },
+    /// Act as one robot of the fleet: epsilon-greedy with the newest shared
+    /// weights, every step to the replay service through a disk-backed outbox.
+    Run {
+        /// The robot's site (a key segment: letters, digits, '-', '_').
+        #[arg(long)]
+        site: String,
+        /// The robot's id within its site.
+        #[arg(long)]
+        robot: String,
+        #[command(flatten)]
+        env: EnvArgs,
+        /// Steps to take, then drain the outbox and stop; 0 = until ctrl-c / SIGTERM.
+        #[arg(long, default_value_t = 0)]
+        steps: usize,
+        /// The outbox folder (kept across restarts: what it holds is sent first).
+        #[arg(long)]
+        outbox: PathBuf,
+        /// Zenoh client config.
+        #[arg(long, default_value = "broker-config/local/actor.json5")]
+        zenoh: PathBuf,
+        /// Connect to this router instead of the config's (repeatable).
+        #[arg(long)]
+        connect: Vec<String>,
+        /// Epsilon decays linearly from 1 to 0.1 over this many steps (paper: 28,000).
+        #[arg(long, default_value_t = 28_000)]
+        epsilon_steps: u64,
+        /// Count the schedule's steps per robot or over the fleet.
+        #[arg(long, value_enum, default_value = "robot")]
+        epsilon_scope: EpsilonScope,
+        /// Pace of acting (a real robot: about 0.1); 0 = as fast as possible.
+        #[arg(long, default_value_t = 10.0)]
+        steps_per_second: f64,
+        /// After the last step, seconds to wait for the outbox to drain.
+        #[arg(long, default_value_t = 120)]
+        drain_timeout_s: u64,
+        /// Seconds between readout lines (steps/s, outbox depth, version).
+        #[arg(long, default_value_t = 5)]
+        readout_s: u64,
+    },
     /// Print a scene preset's TOML, to copy and edit for your own place.
     Scene {
         /// A preset name, or a TOML file to check.
@@ -140,7 +187,15 @@ fn run(cli: Cli) -> Result<()> {
             }
             for (scene, name) in scenes.into_iter().zip(names) {
                 let dir = out.join(name);
-                let env = EnvArgs { env: EnvKind::Sim, scene, from: None, frame_size, episode_steps: None, seed };
+                let env = EnvArgs {
+                    env: EnvKind::Sim,
+                    scene,
+                    from: None,
+                    looping: false,
+                    frame_size,
+                    episode_steps: None,
+                    seed,
+                };
                 record_command(&dir, steps, &env, None, 0.0)?;
             }
             Ok(())
@@ -159,6 +214,49 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {} ({}x{})", out.display(), sheet.width, sheet.height);
             Ok(())
         }
+        Command::Run {
+            site,
+            robot,
+            env,
+            steps,
+            outbox,
+            zenoh,
+            connect,
+            epsilon_steps,
+            epsilon_scope,
+            steps_per_second,
+            drain_timeout_s,
+            readout_s,
+        } => {
+            let robot = RobotId::new(&site, &robot)?;
+            let (environment, description) = environment(&env)?;
+            if !steps_per_second.is_finite() || steps_per_second < 0.0 {
+                bail!("--steps-per-second must be >= 0, got {steps_per_second}");
+            }
+            let run = ActorRun {
+                robot,
+                env: environment,
+                steps,
+                outbox_dir: outbox,
+                schedule: EpsilonSchedule { steps: epsilon_steps, ..EpsilonSchedule::PAPER },
+                scope: epsilon_scope,
+                steps_per_second,
+                seed: env.seed,
+                drain_timeout: Duration::from_secs(drain_timeout_s),
+                readout_every: Duration::from_secs(readout_s.max(1)),
+            };
+            let runtime = tokio::runtime::Runtime::new()?;
+            let summary = runtime.block_on(async {
+                let shutdown = wait_for_shutdown();
+                let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect }).await?;
+                tracing::info!(env = %description, "actor starting");
+                let summary = run_actor(session.clone(), run, shutdown).await.map_err(anyhow::Error::msg)?;
+                let _ = session.close().await;
+                anyhow::Ok(summary)
+            })?;
+            println!("{}", summary.to_line());
+            Ok(())
+        }
         Command::Scene { name } => {
             let config = SceneConfig::load(&name)?;
             match PRESETS.iter().find(|(n, _)| *n == name) {
@@ -170,7 +268,7 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn environment(args: &EnvArgs) -> Result<(Box<dyn Environment>, String)> {
+fn environment(args: &EnvArgs) -> Result<(Box<dyn Environment + Send>, String)> {
     Ok(match (args.env, &args.from) {
         (EnvKind::Sim, None) => {
             hri_common::model::TrunkDims::new(args.frame_size)?;
@@ -190,7 +288,9 @@ fn environment(args: &EnvArgs) -> Result<(Box<dyn Environment>, String)> {
         }
         (EnvKind::Playback, Some(dir)) => {
             let reader = DatasetReader::open(dir).with_context(|| format!("failed to open {}", dir.display()))?;
-            (Box::new(DatasetPlayback::new(reader)), format!("playback of {}", dir.display()))
+            let playback =
+                if args.looping { DatasetPlayback::new(reader).looping() } else { DatasetPlayback::new(reader) };
+            (Box::new(playback), format!("playback of {}", dir.display()))
         }
         (_, Some(_)) => bail!("--from is only for --env playback"),
         (EnvKind::Playback, None) => bail!("--env playback needs --from DATASET"),

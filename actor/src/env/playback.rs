@@ -14,11 +14,19 @@ pub struct DatasetPlayback {
     next_index: usize,
     /// (dataset row, the policy's choice, the recorded action), in order.
     choices: Vec<(usize, Action, Action)>,
+    /// Start again from the first row when the recording ends.
+    looping: bool,
 }
 
 impl DatasetPlayback {
     pub fn new(reader: DatasetReader) -> DatasetPlayback {
-        DatasetPlayback { reader, current: None, next_index: 0, choices: Vec::new() }
+        DatasetPlayback { reader, current: None, next_index: 0, choices: Vec::new(), looping: false }
+    }
+
+    /// Plays the recording again and again (a replay-fed robot that keeps going).
+    pub fn looping(mut self) -> DatasetPlayback {
+        self.looping = true;
+        self
     }
 
     /// Every choice the policy made so far: (row, chosen, recorded).
@@ -28,7 +36,10 @@ impl DatasetPlayback {
 
     fn load(&mut self) -> Result<Observation, EnvError> {
         if self.next_index >= self.reader.len() {
-            return Err(EnvError::Exhausted);
+            if !self.looping || self.reader.is_empty() {
+                return Err(EnvError::Exhausted);
+            }
+            self.next_index = 0;
         }
         let i = self.next_index;
         let step = self.reader.read_step(i)?;

@@ -2,11 +2,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use hri_broker::Endpoints;
 use hri_common::reward::{RewardMode, RewardTable};
+use hri_learner::live::LiveRun;
 use hri_learner::offline::{train_offline, OfflineRun};
 use hri_learner::TrainConfig;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(name = "hri-learner", version, about = "The central learner of the HRI fleet")]
@@ -20,6 +23,9 @@ enum Command {
     /// Train Pnet and Qnet offline on a dataset folder (Algorithm 1's learning phase,
     /// one checkpoint per episode).
     TrainOffline(TrainOfflineArgs),
+    /// Train as the fleet's learner (episodic mode): wait for each episode's new
+    /// steps in the replay service, learn, checkpoint, publish weights N+1.
+    Train(TrainLiveArgs),
     /// Print the default training configuration as TOML (a starting point for --config).
     DefaultConfig,
 }
@@ -35,6 +41,43 @@ struct TrainOfflineArgs {
     /// Train until this many episodes are done (the paper: 14).
     #[arg(long, default_value_t = 14)]
     episodes: u64,
+    #[command(flatten)]
+    settings: Settings,
+}
+
+#[derive(Args)]
+struct TrainLiveArgs {
+    /// Output folder for checkpoints.
+    #[arg(long)]
+    out: PathBuf,
+    /// Train until this many episodes are done (the paper: 14).
+    #[arg(long, default_value_t = 14)]
+    episodes: u64,
+    /// New steps across the fleet that make an episode (the paper: about 1000 a day).
+    #[arg(long, default_value_t = 1000)]
+    episode_steps: u64,
+    /// Frame side of the fleet's states (the actors' --frame-size).
+    #[arg(long, default_value_t = 198)]
+    frame_size: usize,
+    /// Zenoh client config.
+    #[arg(long, default_value = "broker-config/local/learner.json5")]
+    zenoh: PathBuf,
+    /// Connect to this router instead of the config's (repeatable).
+    #[arg(long)]
+    connect: Vec<String>,
+    /// The replay shard to sample from.
+    #[arg(long, default_value = "main")]
+    shard: String,
+    /// Seconds one replay query may take (a 2000-transition minibuffer at 198x198 is 2.5 GB).
+    #[arg(long, default_value_t = 300)]
+    query_timeout_s: u64,
+    #[command(flatten)]
+    settings: Settings,
+}
+
+/// Training settings shared by offline and fleet training.
+#[derive(Args)]
+struct Settings {
     /// TOML file with training settings (keys of `hri-learner default-config`;
     /// missing keys keep the paper's values, the frame size is the dataset's);
     /// flags below override it.
@@ -60,6 +103,45 @@ struct TrainOfflineArgs {
     resume: bool,
 }
 
+impl Settings {
+    /// The configuration: the file's (or the paper's) values, then the flags.
+    fn config(&self, frame_size: usize) -> Result<TrainConfig> {
+        let mut config = match &self.config {
+            Some(path) => {
+                let text =
+                    std::fs::read_to_string(path).with_context(|| format!("failed to read {}", path.display()))?;
+                toml::from_str::<TrainConfig>(&text)
+                    .with_context(|| format!("invalid configuration {}", path.display()))?
+            }
+            None => TrainConfig::default(),
+        };
+        config.frame_size = frame_size;
+        if let Some(name) = &self.reward {
+            config.reward = match name.as_str() {
+                "direct" => RewardMode::Direct,
+                other => match RewardTable::named(other) {
+                    Some(table) => RewardMode::Intrinsic { table },
+                    None => bail!("unknown --reward {other:?}: expected neutral, strict, kind or direct"),
+                },
+            };
+        }
+        if let Some(p) = self.penalty {
+            config.reward = RewardMode::Intrinsic { table: RewardTable::neutral_with_penalty(p) };
+        }
+        if let Some(seed) = self.seed {
+            config.seed = seed;
+        }
+        if let Some(b) = self.minibuffer {
+            config.minibuffer_size = b;
+        }
+        if let Some(n) = self.replays {
+            config.replays_per_episode = n;
+        }
+        config.validate()?;
+        Ok(config)
+    }
+}
+
 fn main() -> ExitCode {
     hri_common::telemetry::init_tracing();
     match run(Cli::parse()) {
@@ -78,57 +160,65 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::TrainOffline(args) => train(args),
+        Command::Train(args) => train_live(args),
     }
 }
 
 fn train(args: TrainOfflineArgs) -> Result<()> {
-    let mut config = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("failed to read {}", path.display()))?;
-            toml::from_str::<TrainConfig>(&text).with_context(|| format!("invalid configuration {}", path.display()))?
-        }
-        None => TrainConfig::default(),
-    };
     // The frame size is always the dataset's: the nets are built for its frames.
     let manifest = hri_common::dataset::DatasetReader::open(&args.dataset)
         .with_context(|| format!("failed to open dataset {}", args.dataset.display()))?
         .manifest()
         .clone();
-    config.frame_size = manifest.frame_size;
-    if let Some(name) = &args.reward {
-        config.reward = match name.as_str() {
-            "direct" => RewardMode::Direct,
-            other => match RewardTable::named(other) {
-                Some(table) => RewardMode::Intrinsic { table },
-                None => bail!("unknown --reward {other:?}: expected neutral, strict, kind or direct"),
-            },
-        };
-    }
-    if let Some(p) = args.penalty {
-        config.reward = RewardMode::Intrinsic { table: RewardTable::neutral_with_penalty(p) };
-    }
-    if let Some(seed) = args.seed {
-        config.seed = seed;
-    }
-    if let Some(b) = args.minibuffer {
-        config.minibuffer_size = b;
-    }
-    if let Some(n) = args.replays {
-        config.replays_per_episode = n;
-    }
-    config.validate()?;
-    let run = OfflineRun { dataset: args.dataset, out: args.out, episodes: args.episodes, config, resume: args.resume };
+    let config = args.settings.config(manifest.frame_size)?;
+    let run = OfflineRun {
+        dataset: args.dataset,
+        out: args.out,
+        episodes: args.episodes,
+        config,
+        resume: args.settings.resume,
+    };
     let outcome = train_offline(&run)?;
 
     println!("trained on {} steps; checkpoints in {}", outcome.steps_in_memory, run.out.display());
-    if let Some(e) = outcome.resumed_from {
+    print_history(&outcome.history, outcome.resumed_from, outcome.checkpoint.as_deref());
+    Ok(())
+}
+
+fn train_live(args: TrainLiveArgs) -> Result<()> {
+    hri_common::fleet::keys::check_id("shard", &args.shard)?;
+    hri_common::model::TrunkDims::new(args.frame_size)?;
+    let config = args.settings.config(args.frame_size)?;
+    let run = LiveRun {
+        zenoh: args.zenoh,
+        endpoints: Endpoints { listen: vec![], connect: args.connect },
+        shard: args.shard,
+        out: args.out,
+        episodes: args.episodes,
+        episode_steps: args.episode_steps.max(1),
+        config,
+        resume: args.settings.resume,
+        query_timeout: Duration::from_secs(args.query_timeout_s.max(1)),
+    };
+    let outcome = hri_learner::live::train_live(&run)?;
+    println!("trained {} episodes from the fleet; checkpoints in {}", outcome.history.len(), run.out.display());
+    print_history(&outcome.history, outcome.resumed_from, outcome.checkpoint.as_deref());
+    Ok(())
+}
+
+fn print_history(
+    history: &[hri_learner::stats::EpisodeStats],
+    resumed_from: Option<u64>,
+    checkpoint: Option<&std::path::Path>,
+) {
+    if let Some(e) = resumed_from {
         println!("resumed after episode {e}");
     }
     println!(
         "{:>7} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
         "episode", "transitions", "pnet loss", "pnet acc", "td gray", "td depth", "reward", "seconds"
     );
-    for s in &outcome.history {
+    for s in history {
         let opt = |v: Option<f32>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
         println!(
             "{:>7} {:>11} {:>9} {:>9} {:>9.4} {:>9.4} {:>9.4} {:>8.1}",
@@ -142,8 +232,7 @@ fn train(args: TrainOfflineArgs) -> Result<()> {
             s.seconds
         );
     }
-    if let Some(c) = outcome.checkpoint {
+    if let Some(c) = checkpoint {
         println!("latest checkpoint: {}", c.display());
     }
-    Ok(())
 }

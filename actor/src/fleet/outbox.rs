@@ -1,0 +1,198 @@
+//! The actor's disk-backed outbox: every step is written here before it is
+//! sent, and leaves only when the replay service has acknowledged it. Acting
+//! never waits for the network, and nothing is lost while the uplink is down
+//! or when the actor restarts: the outbox drains, in order, when the link is
+//! back (a Zenoh `put` returns Ok for samples a dying link drops later, so
+//! only an end-to-end acknowledgement counts).
+//!
+//! Layout: `outbox.json` (the outbox's random id and the acknowledged
+//! position) and one file per unacknowledged step, `{seq:012}.step`, holding
+//! the encoded step message. Files are written to a temporary name, synced,
+//! then renamed.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+#[error("outbox {path}: {source}")]
+pub struct OutboxError {
+    pub path: String,
+    pub source: io::Error,
+}
+
+fn err(path: &Path) -> impl Fn(io::Error) -> OutboxError + '_ {
+    move |source| OutboxError { path: path.display().to_string(), source }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct OutboxState {
+    id: u64,
+    /// Every seq below this is acknowledged.
+    acked: u64,
+    /// Episodes this outbox has started: a restarted actor numbers its
+    /// episodes from here, so no (episode, step) is ever used twice.
+    #[serde(default)]
+    episodes: u32,
+}
+
+pub struct Outbox {
+    dir: PathBuf,
+    state: OutboxState,
+    next_seq: u64,
+    pending: BTreeMap<u64, PathBuf>,
+}
+
+impl Outbox {
+    /// Opens the outbox in `dir`, creating it (with a fresh random id) if needed.
+    pub fn open(dir: &Path) -> Result<Outbox, OutboxError> {
+        std::fs::create_dir_all(dir).map_err(err(dir))?;
+        let state_path = dir.join("outbox.json");
+        let state = match std::fs::read(&state_path) {
+            Ok(bytes) => serde_json::from_slice(&bytes)
+                .map_err(|e| OutboxError { path: state_path.display().to_string(), source: io::Error::other(e) })?,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                let state = OutboxState { id: rand::rng().random(), acked: 0, episodes: 0 };
+                write_synced(&state_path, &serde_json::to_vec(&state).expect("serialisable"))?;
+                state
+            }
+            Err(e) => return Err(err(&state_path)(e)),
+        };
+        let mut pending = BTreeMap::new();
+        for entry in std::fs::read_dir(dir).map_err(err(dir))? {
+            let path = entry.map_err(err(dir))?.path();
+            let seq = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .and_then(|n| n.strip_suffix(".step"))
+                .and_then(|n| n.parse::<u64>().ok());
+            match seq {
+                Some(seq) if seq < state.acked => std::fs::remove_file(&path).map_err(err(&path))?,
+                Some(seq) => {
+                    pending.insert(seq, path);
+                }
+                None => {}
+            }
+        }
+        let next_seq = pending.keys().next_back().map_or(state.acked, |s| s + 1).max(state.acked);
+        Ok(Outbox { dir: dir.to_path_buf(), state, next_seq, pending })
+    }
+
+    pub fn id(&self) -> u64 {
+        self.state.id
+    }
+
+    /// The sequence number the next step gets.
+    pub fn next_seq(&self) -> u64 {
+        self.next_seq
+    }
+
+    /// Every seq below this is acknowledged.
+    pub fn acked(&self) -> u64 {
+        self.state.acked
+    }
+
+    /// Episodes started by this outbox's actors so far (the next one's number).
+    pub fn episodes(&self) -> u32 {
+        self.state.episodes
+    }
+
+    /// Records that episode `episode` has started (persisted).
+    pub fn start_episode(&mut self, episode: u32) -> Result<(), OutboxError> {
+        if episode < self.state.episodes {
+            return Ok(());
+        }
+        self.state.episodes = episode + 1;
+        write_synced(&self.dir.join("outbox.json"), &serde_json::to_vec(&self.state).expect("serialisable"))
+    }
+
+    /// Steps waiting for an acknowledgement.
+    pub fn depth(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// Stores the message `encode(seq)` under the next seq, durably, and returns the seq.
+    pub fn push(&mut self, encode: impl FnOnce(u64) -> Vec<u8>) -> Result<u64, OutboxError> {
+        let seq = self.next_seq;
+        let path = self.dir.join(format!("{seq:012}.step"));
+        write_synced(&path, &encode(seq))?;
+        self.pending.insert(seq, path);
+        self.next_seq += 1;
+        Ok(seq)
+    }
+
+    /// The pending seqs from `from` on, in order, at most `limit`.
+    pub fn pending_from(&self, from: u64, limit: usize) -> Vec<u64> {
+        self.pending.range(from..).take(limit).map(|(s, _)| *s).collect()
+    }
+
+    pub fn read(&self, seq: u64) -> Result<Option<Vec<u8>>, OutboxError> {
+        match self.pending.get(&seq) {
+            Some(path) => std::fs::read(path).map(Some).map_err(err(path)),
+            None => Ok(None),
+        }
+    }
+
+    /// The replay service has every seq below `next_expected`: those leave.
+    /// Returns how many left.
+    pub fn acknowledge(&mut self, next_expected: u64) -> Result<usize, OutboxError> {
+        if next_expected <= self.state.acked {
+            return Ok(0);
+        }
+        let next_expected = next_expected.min(self.next_seq);
+        self.state.acked = next_expected;
+        write_synced(&self.dir.join("outbox.json"), &serde_json::to_vec(&self.state).expect("serialisable"))?;
+        let gone: Vec<u64> = self.pending.range(..next_expected).map(|(s, _)| *s).collect();
+        for seq in &gone {
+            if let Some(path) = self.pending.remove(seq) {
+                std::fs::remove_file(&path).map_err(err(&path))?;
+            }
+        }
+        Ok(gone.len())
+    }
+}
+
+/// Writes `bytes` to `path` through a synced temporary file and a rename.
+fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), OutboxError> {
+    let tmp = path.with_extension("tmp");
+    let mut f = File::create(&tmp).map_err(err(&tmp))?;
+    f.write_all(bytes).map_err(err(&tmp))?;
+    f.sync_data().map_err(err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(err(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_stay_until_acknowledged_and_survive_a_restart() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = Outbox::open(dir.path()).unwrap();
+        let id = o.id();
+        for i in 0..5u8 {
+            assert_eq!(o.push(|seq| vec![i, seq as u8]).unwrap(), i as u64);
+        }
+        assert_eq!(o.acknowledge(2).unwrap(), 2);
+        assert_eq!((o.depth(), o.pending_from(0, 10)), (3, vec![2, 3, 4]));
+        drop(o);
+        let mut o = Outbox::open(dir.path()).unwrap();
+        assert_eq!((o.id(), o.acked(), o.next_seq(), o.depth()), (id, 2, 5, 3));
+        assert_eq!(o.read(3).unwrap(), Some(vec![3, 3]));
+        assert_eq!(o.acknowledge(1).unwrap(), 0, "an old acknowledgement changes nothing");
+        assert_eq!(o.acknowledge(99).unwrap(), 3);
+        drop(o);
+        let o = Outbox::open(dir.path()).unwrap();
+        assert_eq!((o.acked(), o.next_seq(), o.depth()), (5, 5, 0));
+        let mut o = o;
+        o.start_episode(3).unwrap();
+        drop(o);
+        assert_eq!(Outbox::open(dir.path()).unwrap().episodes(), 4);
+        // Another folder is another outbox.
+        let other = tempfile::tempdir().unwrap();
+        assert_ne!(Outbox::open(other.path()).unwrap().id(), id);
+    }
+}

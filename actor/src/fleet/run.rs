@@ -1,0 +1,264 @@
+//! One robot's actor in the fleet: acts in its environment with the newest
+//! shared weights (epsilon-greedy, local inference), writes every step to
+//! the outbox, and lets the uplink and the weights follower talk to the
+//! network in their own tasks.
+
+use super::epsilon::{EpsilonSchedule, EpsilonScope};
+use super::follower::{follow_weights, NewWeights};
+use super::outbox::Outbox;
+use super::uplink::run_uplink;
+use crate::env::Environment;
+use crate::policy::{Choice, Policy, QnetPolicy, RandomPolicy};
+use crate::record::{run_policy, RecordError};
+use hri_common::fleet::keys::alive_key;
+use hri_common::fleet::{ActorSummary, ChoiceInfo, RobotId, StepMessage};
+use hri_common::model::ModelError;
+use hri_common::State;
+use std::future::Future;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use tokio::sync::watch;
+use tracing::{debug, info, info_span, warn, Instrument};
+
+pub struct ActorRun {
+    pub robot: RobotId,
+    pub env: Box<dyn Environment + Send>,
+    /// Steps to take; 0 = until shut down.
+    pub steps: usize,
+    pub outbox_dir: PathBuf,
+    pub schedule: EpsilonSchedule,
+    pub scope: EpsilonScope,
+    /// Pace of acting; 0 = as fast as the environment and the net allow.
+    pub steps_per_second: f64,
+    pub seed: u64,
+    /// After the last step, how long to wait for the outbox to drain.
+    pub drain_timeout: Duration,
+    /// How often to log the readout.
+    pub readout_every: Duration,
+}
+
+/// Epsilon-greedy over the newest weights, random until the first arrive.
+struct FleetPolicy {
+    incoming: Receiver<NewWeights>,
+    qnet: Option<QnetPolicy>,
+    random: RandomPolicy,
+    schedule: EpsilonSchedule,
+    scope: EpsilonScope,
+    seed: u64,
+    steps: u64,
+    /// Fleet steps at the newest weights, and this robot's steps then.
+    fleet_base: (u64, u64),
+    versions: Vec<u64>,
+}
+
+impl FleetPolicy {
+    fn take_new_weights(&mut self) {
+        loop {
+            match self.incoming.try_recv() {
+                Ok(w) => {
+                    if self.qnet.as_ref().is_some_and(|p| p.version() >= w.version) {
+                        continue;
+                    }
+                    self.fleet_base = (w.fleet_steps, self.steps);
+                    self.versions.push(w.version);
+                    match &mut self.qnet {
+                        Some(p) => p.swap(w.qnet, w.version),
+                        None => self.qnet = Some(QnetPolicy::new(w.qnet, w.version, 1.0, self.seed)),
+                    }
+                }
+                Err(TryRecvError::Empty | TryRecvError::Disconnected) => return,
+            }
+        }
+    }
+
+    fn epsilon(&self) -> f64 {
+        let count = match self.scope {
+            EpsilonScope::Robot => self.steps,
+            EpsilonScope::Fleet => self.fleet_base.0 + (self.steps - self.fleet_base.1),
+        };
+        self.schedule.at(count)
+    }
+}
+
+impl Policy for FleetPolicy {
+    fn choose(&mut self, state: &State) -> Result<Choice, ModelError> {
+        // New weights are swapped in between steps, never during one.
+        self.take_new_weights();
+        let epsilon = self.epsilon();
+        self.steps += 1;
+        match &mut self.qnet {
+            Some(p) => {
+                p.set_epsilon(epsilon);
+                p.choose(state)
+            }
+            None => self.random.choose(state),
+        }
+    }
+
+    fn version(&self) -> u64 {
+        self.qnet.as_ref().map_or(0, |p| p.version())
+    }
+}
+
+fn now_ms() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64)
+}
+
+/// Runs the actor until it has taken its steps (and drained) or `shutdown` resolves.
+pub async fn run_actor(
+    session: zenoh::Session,
+    run: ActorRun,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<ActorSummary, String> {
+    let span = info_span!("actor", site = %run.robot.site, robot = %run.robot.robot);
+    act(session, run, shutdown).instrument(span).await
+}
+
+async fn act(
+    session: zenoh::Session,
+    run: ActorRun,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<ActorSummary, String> {
+    let ActorRun {
+        robot,
+        mut env,
+        steps,
+        outbox_dir,
+        schedule,
+        scope,
+        steps_per_second,
+        seed,
+        drain_timeout,
+        readout_every,
+    } = run;
+    let outbox = Arc::new(Mutex::new(Outbox::open(&outbox_dir).map_err(|e| e.to_string())?));
+    {
+        let o = outbox.lock().expect("outbox lock");
+        info!(outbox = o.id(), pending = o.depth(), next_seq = o.next_seq(), "outbox open");
+    }
+    let _alive = session
+        .liveliness()
+        .declare_token(alive_key("actor", &format!("{}-{}", robot.site, robot.robot)))
+        .await
+        .map_err(|e| e.to_string())?;
+    let (weights_tx, weights_rx) = std::sync::mpsc::channel();
+    let frame_size = env.frame_size();
+    let follower = tokio::spawn(follow_weights(session.clone(), frame_size, weights_tx));
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let uplink = tokio::spawn(run_uplink(session.clone(), robot.clone(), outbox.clone(), stop_rx));
+
+    let stopping = Arc::new(AtomicBool::new(false));
+    let flag = stopping.clone();
+    let shutdown_watch = tokio::spawn(async move {
+        shutdown.await;
+        flag.store(true, Ordering::SeqCst);
+    });
+
+    // Episodes continue the outbox's numbering: a restart never reuses (episode, step).
+    let episode_base = outbox.lock().expect("outbox lock").episodes();
+    let acting_outbox = outbox.clone();
+    let acting_robot = robot.clone();
+    let acting_span = tracing::Span::current();
+    let acting = tokio::task::spawn_blocking(move || {
+        let _span = acting_span.enter();
+        let mut policy = FleetPolicy {
+            incoming: weights_rx,
+            qnet: None,
+            random: RandomPolicy::new(seed),
+            schedule,
+            scope,
+            seed,
+            steps: 0,
+            fleet_base: (0, 0),
+            versions: Vec::new(),
+        };
+        let started = Instant::now();
+        let (mut last_readout, mut at_readout) = (Instant::now(), 0usize);
+        let mut taken = 0usize;
+        let mut sink = |mut step: hri_common::Step, choice: Choice| -> Result<(), RecordError> {
+            if stopping.load(Ordering::SeqCst) {
+                return Err(RecordError::Stopped);
+            }
+            step.episode += episode_base;
+            let span =
+                tracing::debug_span!("step", episode = step.episode, index = step.index, version = choice.version);
+            let _e = span.enter();
+            let info =
+                ChoiceInfo { greedy: choice.greedy, epsilon: choice.epsilon as f32, policy_version: choice.version };
+            let mut o = acting_outbox.lock().expect("outbox lock");
+            if step.index == 0 {
+                o.start_episode(step.episode).map_err(|e| RecordError::Sink(e.to_string()))?;
+            }
+            let outbox_id = o.id();
+            let seq = o
+                .push(|seq| StepMessage::new(acting_robot.clone(), outbox_id, seq, &step, info, now_ms()).to_bytes())
+                .map_err(|e| RecordError::Sink(e.to_string()))?;
+            let depth = o.depth();
+            drop(o);
+            debug!(seq, action = %step.action, greedy = choice.greedy, "step");
+            taken += 1;
+            if last_readout.elapsed() >= readout_every {
+                let rate = (taken - at_readout) as f64 / last_readout.elapsed().as_secs_f64();
+                info!(
+                    steps = taken,
+                    steps_per_s = format!("{rate:.1}"),
+                    outbox = depth,
+                    version = choice.version,
+                    epsilon = format!("{:.3}", choice.epsilon),
+                    "readout"
+                );
+                (last_readout, at_readout) = (Instant::now(), taken);
+            }
+            if steps_per_second > 0.0 {
+                let due = started + Duration::from_secs_f64(taken as f64 / steps_per_second);
+                if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(wait);
+                }
+            }
+            Ok(())
+        };
+        let limit = if steps == 0 { usize::MAX } else { steps };
+        let result = run_policy(env.as_mut(), &mut policy, limit, &mut sink);
+        let elapsed = started.elapsed().as_secs_f64();
+        let version = policy.version();
+        (result, policy.versions, version, elapsed)
+    });
+    let (result, versions, final_version, elapsed) = acting.await.map_err(|e| e.to_string())?;
+    let summary = result.map_err(|e| e.to_string())?;
+    if summary.stopped {
+        info!(steps = summary.steps, "stopped by a signal");
+    }
+    let _ = stop_tx.send(true);
+    let resends = match tokio::time::timeout(drain_timeout, uplink).await {
+        Ok(Ok(Ok(n))) => n,
+        Ok(Ok(Err(e))) => return Err(format!("uplink failed: {e}")),
+        Ok(Err(e)) => return Err(format!("uplink task failed: {e}")),
+        Err(_) => {
+            warn!(
+                timeout_s = drain_timeout.as_secs(),
+                "the outbox did not drain in time; its steps stay on disk for the next start"
+            );
+            0
+        }
+    };
+    follower.abort();
+    shutdown_watch.abort();
+    let o = outbox.lock().expect("outbox lock");
+    let taken = o.next_seq() as usize;
+    Ok(ActorSummary {
+        site: robot.site.clone(),
+        robot: robot.robot.clone(),
+        steps: summary.steps,
+        episodes: summary.episodes,
+        actions: summary.actions,
+        versions,
+        final_version,
+        steps_per_second: if elapsed > 0.0 { summary.steps as f64 / elapsed } else { 0.0 },
+        outbox_depth: o.depth(),
+        acknowledged: o.acked().min(taken as u64),
+        resends,
+    })
+}

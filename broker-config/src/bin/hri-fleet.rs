@@ -1,0 +1,94 @@
+//! `hri-fleet`: the main job. A whole fleet on this machine as separate
+//! processes (router, replay service, learner, three simulated robots at
+//! three sites and one replay-fed robot), a few episodes of training, and a
+//! report. Needs the workspace's binaries: `cargo build --workspace --bins`.
+
+use anyhow::{bail, Result};
+use clap::Parser;
+use hri_broker::fleet::{run_fleet, FleetOptions};
+use hri_broker::processes::Binaries;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "hri-fleet", version, about = "Run a whole fleet on this machine and report what it learned")]
+struct Cli {
+    /// Output folder (logs, replay log, checkpoints, outboxes). Removed first
+    /// when it holds an earlier hri-fleet run.
+    #[arg(long, default_value = "runs/fleet")]
+    out: PathBuf,
+    /// The Zenoh configs.
+    #[arg(long, default_value = "broker-config/local")]
+    configs: PathBuf,
+    /// The router's port on 127.0.0.1.
+    #[arg(long, default_value_t = 7447)]
+    port: u16,
+    #[arg(long, default_value_t = 100)]
+    frame_size: usize,
+    /// Learning phases (weights versions published).
+    #[arg(long, default_value_t = 3)]
+    episodes: u64,
+    /// New steps across the fleet per episode.
+    #[arg(long, default_value_t = 200)]
+    episode_steps: u64,
+    #[arg(long, default_value_t = 200)]
+    minibuffer: usize,
+    #[arg(long, default_value_t = 3)]
+    replays: usize,
+    /// Learner settings (TOML); the default raises the learning rates so learning shows in a few episodes.
+    #[arg(long, default_value = "learner/configs/toy-fast.toml")]
+    learner_config: PathBuf,
+    /// Each robot's pace.
+    #[arg(long, default_value_t = 10.0)]
+    steps_per_second: f64,
+    /// Steps recorded (simulated reception) for the replay-fed robot; 0: none.
+    #[arg(long, default_value_t = 300)]
+    replay_fed_steps: usize,
+    /// Seconds the robots go on acting after the last weights.
+    #[arg(long, default_value_t = 5)]
+    linger_s: u64,
+    /// Give up after this many minutes.
+    #[arg(long, default_value_t = 30)]
+    timeout_min: u64,
+}
+
+const MARKER: &str = ".hri-fleet-run";
+
+fn main() -> Result<()> {
+    hri_common::telemetry::init_tracing();
+    let cli = Cli::parse();
+    if cli.out.exists() {
+        if !cli.out.join(MARKER).exists() && std::fs::read_dir(&cli.out)?.next().is_some() {
+            bail!("{} exists and was not written by hri-fleet: choose another --out", cli.out.display());
+        }
+        std::fs::remove_dir_all(&cli.out)?;
+    }
+    std::fs::create_dir_all(&cli.out)?;
+    std::fs::write(cli.out.join(MARKER), b"written by hri-fleet\n")?;
+    let options = FleetOptions {
+        out: cli.out,
+        configs: cli.configs,
+        port: cli.port,
+        frame_size: cli.frame_size,
+        episodes: cli.episodes,
+        episode_steps: cli.episode_steps,
+        minibuffer: cli.minibuffer,
+        replays: cli.replays,
+        learner_config: Some(cli.learner_config),
+        steps_per_second: cli.steps_per_second,
+        sites: [("cafeteria", "cafeteria"), ("reception", "reception"), ("common-room", "common-room")]
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect(),
+        replay_fed_steps: cli.replay_fed_steps,
+        linger: Duration::from_secs(cli.linger_s),
+        timeout: Duration::from_secs(cli.timeout_min * 60),
+    };
+    println!("starting the fleet in {} (logs in {}/logs)", options.out.display(), options.out.display());
+    let report = run_fleet(&Binaries::beside_current_exe(), &options)?;
+    print!("\n{}", report.render());
+    if !report.every_step_stored_once() {
+        bail!("some steps are missing from the replay service");
+    }
+    Ok(())
+}

@@ -1,0 +1,350 @@
+//! The main job: a whole fleet on this machine, as separate processes: a
+//! router, the replay service, the learner, one simulated actor per site and
+//! one replay-fed actor. It trains for a few episodes, lets every robot act
+//! on the newest weights, stops the actors (they drain their outboxes), and
+//! reports what happened, comparing each robot's steps with what the replay
+//! service stored.
+
+use crate::processes::{start, wait_for_port, Binaries, Proc, ProcessError};
+use crate::session::{load_config, Endpoints};
+use hri_common::fleet::keys::{stats_key, LEARNER_EPISODE};
+use hri_common::fleet::{ActorSummary, EpisodeReport, ReplayStats};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tracing::info;
+use zenoh::Wait;
+
+#[derive(Debug, Clone)]
+pub struct FleetOptions {
+    pub out: PathBuf,
+    /// The folder of the json5 configs (broker-config/local).
+    pub configs: PathBuf,
+    pub port: u16,
+    pub frame_size: usize,
+    pub episodes: u64,
+    pub episode_steps: u64,
+    pub minibuffer: usize,
+    pub replays: usize,
+    pub learner_config: Option<PathBuf>,
+    pub steps_per_second: f64,
+    /// (site, scene preset) of each simulated actor.
+    pub sites: Vec<(String, String)>,
+    /// Steps recorded for the replay-fed actor to play back (0: no replay-fed actor).
+    pub replay_fed_steps: usize,
+    /// After the last weights, how long the actors go on acting.
+    pub linger: Duration,
+    /// The whole run's limit.
+    pub timeout: Duration,
+}
+
+#[derive(Debug, Clone)]
+pub struct FleetReport {
+    pub episodes: Vec<EpisodeReport>,
+    pub actors: Vec<ActorSummary>,
+    pub replay: ReplayStats,
+    pub seconds: f64,
+}
+
+impl FleetReport {
+    /// The newest weights version the learner published.
+    pub fn newest_version(&self) -> u64 {
+        self.episodes.iter().map(|e| e.version).max().unwrap_or(0)
+    }
+
+    /// Steps the replay service stored from a robot (all its outboxes).
+    pub fn stored(&self, site: &str, robot: &str) -> u64 {
+        self.replay.robots.iter().filter(|r| r.robot.site == site && r.robot.robot == robot).map(|r| r.stored).sum()
+    }
+
+    /// Every robot's steps are all in the replay service, once.
+    pub fn every_step_stored_once(&self) -> bool {
+        self.actors.iter().all(|a| self.stored(&a.site, &a.robot) == a.steps as u64 && a.outbox_depth == 0)
+            && self.replay.in_memory + self.replay.evicted == self.replay.total_stored()
+    }
+
+    /// The report as the main job prints it.
+    pub fn render(&self) -> String {
+        let mut s = String::new();
+        s.push_str(&format!("fleet ran {:.0} s\n\n", self.seconds));
+        s.push_str("episode  version  transitions  pnet acc  reward  seconds  steps in replay\n");
+        for e in &self.episodes {
+            let acc = e.pnet_accuracy.map_or("-".to_string(), |a| format!("{a:.3}"));
+            s.push_str(&format!(
+                "{:>7}  {:>7}  {:>11}  {:>8}  {:>6.3}  {:>7.1}  {:>15}\n",
+                e.version, e.version, e.transitions, acc, e.mean_reward, e.seconds, e.replay_steps
+            ));
+        }
+        s.push_str(
+            "\nrobot                     steps  stored in replay  steps/s  versions acted with  final version\n",
+        );
+        for a in &self.actors {
+            let versions: Vec<String> = a.versions.iter().map(u64::to_string).collect();
+            s.push_str(&format!(
+                "{:<24}  {:>5}  {:>16}  {:>7.1}  {:>19}  {:>13}\n",
+                format!("{}/{}", a.site, a.robot),
+                a.steps,
+                self.stored(&a.site, &a.robot),
+                a.steps_per_second,
+                if versions.is_empty() { "-".into() } else { versions.join(",") },
+                a.final_version
+            ));
+        }
+        let newest = self.newest_version();
+        let on_newest = self.actors.iter().filter(|a| a.final_version == newest).count();
+        s.push_str(&format!(
+            "\nreplay: {} steps stored, {} duplicates dropped, {} refused\n",
+            self.replay.total_stored(),
+            self.replay.robots.iter().map(|r| r.duplicates).sum::<u64>(),
+            self.replay.refused
+        ));
+        s.push_str(&format!(
+            "{on_newest} of {} robots ended on the newest weights (version {newest})\n",
+            self.actors.len()
+        ));
+        s.push_str(&format!(
+            "every step stored exactly once: {}\n",
+            if self.every_step_stored_once() { "yes" } else { "NO" }
+        ));
+        s
+    }
+}
+
+fn failed(name: &str, reason: impl Into<String>) -> ProcessError {
+    ProcessError::Failed { name: name.into(), reason: reason.into() }
+}
+
+/// Reads an actor's summary line from its stdout file.
+pub fn actor_summary(p: &Proc) -> Result<ActorSummary, ProcessError> {
+    let text = std::fs::read_to_string(&p.stdout).unwrap_or_default();
+    match ActorSummary::find_in(&text) {
+        Some(Ok(line)) => Ok(line),
+        Some(Err(e)) => Err(failed(&p.name, format!("bad summary line: {e}"))),
+        None => Err(failed(&p.name, format!("printed no summary; log:\n{}", p.log_tail(15)))),
+    }
+}
+
+/// What an actor acts in.
+#[derive(Debug, Clone)]
+pub enum ActorEnv {
+    /// A simulated place (a scene preset or file).
+    Sim { scene: String },
+    /// A recorded dataset played back, again and again.
+    Playback { from: PathBuf },
+}
+
+/// One actor process's settings.
+#[derive(Debug, Clone)]
+pub struct ActorSpec {
+    pub site: String,
+    pub robot: String,
+    pub env: ActorEnv,
+    pub frame_size: usize,
+    /// 0: until stopped.
+    pub steps: usize,
+    pub steps_per_second: f64,
+    pub outbox: PathBuf,
+    pub seed: u64,
+}
+
+/// The command lines of the fleet's processes, for one router endpoint and config folder.
+#[derive(Debug, Clone)]
+pub struct Cmdlines {
+    pub configs: PathBuf,
+    pub endpoint: String,
+}
+
+impl Cmdlines {
+    fn config(&self, file: &str) -> String {
+        self.configs.join(file).display().to_string()
+    }
+
+    fn client(&self, file: &str) -> Vec<String> {
+        vec!["--zenoh".into(), self.config(file), "--connect".into(), self.endpoint.clone()]
+    }
+
+    pub fn router(&self) -> Vec<String> {
+        vec!["--config".into(), self.config("router.json5"), "--listen".into(), self.endpoint.clone()]
+    }
+
+    pub fn replay(&self, dir: &Path) -> Vec<String> {
+        let mut a = self.client("replay.json5");
+        a.extend(["--dir".into(), dir.display().to_string(), "--capacity".into(), "100000".into()]);
+        a
+    }
+
+    pub fn learner(&self, o: &FleetOptions) -> Vec<String> {
+        let mut a = vec!["train".to_string()];
+        a.extend(self.client("learner.json5"));
+        for (flag, value) in [
+            ("--out", o.out.join("learner").display().to_string()),
+            ("--episodes", o.episodes.to_string()),
+            ("--episode-steps", o.episode_steps.to_string()),
+            ("--frame-size", o.frame_size.to_string()),
+            ("--minibuffer", o.minibuffer.to_string()),
+            ("--replays", o.replays.to_string()),
+        ] {
+            a.extend([flag.to_string(), value]);
+        }
+        if let Some(c) = &o.learner_config {
+            a.extend(["--config".into(), c.display().to_string()]);
+        }
+        a
+    }
+
+    pub fn actor(&self, spec: &ActorSpec) -> Vec<String> {
+        let mut a = vec!["run".to_string()];
+        a.extend(self.client("actor.json5"));
+        a.extend(["--site".into(), spec.site.clone(), "--robot".into(), spec.robot.clone()]);
+        match &spec.env {
+            ActorEnv::Sim { scene } => a.extend(["--scene".into(), scene.clone()]),
+            ActorEnv::Playback { from } => a.extend([
+                "--env".into(),
+                "playback".into(),
+                "--from".into(),
+                from.display().to_string(),
+                "--looping".into(),
+            ]),
+        }
+        for (flag, value) in [
+            ("--frame-size", spec.frame_size.to_string()),
+            ("--steps", spec.steps.to_string()),
+            ("--steps-per-second", spec.steps_per_second.to_string()),
+            ("--outbox", spec.outbox.display().to_string()),
+            ("--seed", spec.seed.to_string()),
+        ] {
+            a.extend([flag.to_string(), value]);
+        }
+        a
+    }
+}
+
+/// Asks the replay shard for its stats.
+pub fn replay_stats(session: &zenoh::Session, shard: &str) -> Option<ReplayStats> {
+    let replies = session.get(stats_key(shard)).timeout(Duration::from_secs(10)).wait().ok()?;
+    while let Ok(reply) = replies.recv() {
+        if let Ok(sample) = reply.result() {
+            return ReplayStats::from_bytes(&sample.payload().to_bytes()).ok();
+        }
+    }
+    None
+}
+
+/// A client session of the launcher itself (to watch the learner and ask the replay service).
+pub fn client(configs: &Path, endpoint: &str) -> Result<zenoh::Session, ProcessError> {
+    let config =
+        load_config(&configs.join("learner.json5"), &Endpoints { listen: vec![], connect: vec![endpoint.into()] })
+            .map_err(|e| failed("launcher", e.to_string()))?;
+    zenoh::open(config).wait().map_err(|e| failed("launcher", e.to_string()))
+}
+
+/// Runs the fleet (see the module docs).
+pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, ProcessError> {
+    let started = Instant::now();
+    let logs = o.out.join("logs");
+    let endpoint = format!("tcp/127.0.0.1:{}", o.port);
+    let cmd = Cmdlines { configs: o.configs.clone(), endpoint: endpoint.clone() };
+    let mut router = start(bins, "hri-router", "router", &cmd.router(), &logs)?;
+    if !wait_for_port(&format!("127.0.0.1:{}", o.port), Duration::from_secs(20)) {
+        return Err(failed("router", format!("does not listen on port {}; log:\n{}", o.port, router.log_tail(10))));
+    }
+    info!(endpoint, "router up");
+    let _replay = start(bins, "hri-replay", "replay", &cmd.replay(&o.out.join("replay")), &logs)?;
+    let mut learner = start(bins, "hri-learner", "learner", &cmd.learner(o), &logs)?;
+
+    let session = client(&o.configs, &endpoint)?;
+    let episodes: Arc<Mutex<Vec<EpisodeReport>>> = Arc::default();
+    let seen = episodes.clone();
+    let _watch = session
+        .declare_subscriber(LEARNER_EPISODE)
+        .callback(move |sample| {
+            if let Ok(e) = EpisodeReport::from_bytes(&sample.payload().to_bytes()) {
+                let acc = e.pnet_accuracy.map_or("-".to_string(), |a| format!("{a:.3}"));
+                println!(
+                    "learner: published weights v{} after {} transitions (pnet accuracy {acc}, mean reward {:.3}, {:.1} s; {} steps in replay)",
+                    e.version, e.transitions, e.mean_reward, e.seconds, e.replay_steps
+                );
+                seen.lock().expect("episodes lock").push(e);
+            }
+        })
+        .wait()
+        .map_err(|e| failed("launcher", e.to_string()))?;
+
+    let mut specs: Vec<ActorSpec> = o
+        .sites
+        .iter()
+        .enumerate()
+        .map(|(i, (site, scene))| ActorSpec {
+            site: site.clone(),
+            robot: "pepper-1".into(),
+            env: ActorEnv::Sim { scene: scene.clone() },
+            frame_size: o.frame_size,
+            steps: 0,
+            steps_per_second: o.steps_per_second,
+            outbox: o.out.join("outbox").join(format!("{site}-pepper-1")),
+            seed: 11 + i as u64,
+        })
+        .collect();
+    if o.replay_fed_steps > 0 {
+        // A recording of the simulated reception, played back as if live.
+        let source = o.out.join("replay-fed-source");
+        let record: Vec<String> = [
+            "record",
+            "--scene",
+            "reception",
+            "--frame-size",
+            &o.frame_size.to_string(),
+            "--steps",
+            &o.replay_fed_steps.to_string(),
+            "--seed",
+            "99",
+            "--out",
+            &source.display().to_string(),
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect();
+        let mut rec = start(bins, "hri-actor", "record-replay-fed", &record, &logs)?;
+        if !rec.wait_timeout(Duration::from_secs(600))?.success() {
+            return Err(failed("record-replay-fed", rec.log_tail(10)));
+        }
+        specs.push(ActorSpec {
+            site: "lab".into(),
+            robot: "replay-1".into(),
+            env: ActorEnv::Playback { from: source },
+            frame_size: o.frame_size,
+            steps: 0,
+            steps_per_second: o.steps_per_second,
+            outbox: o.out.join("outbox").join("lab-replay-1"),
+            seed: 7,
+        });
+    }
+    let mut actors = Vec::new();
+    for spec in &specs {
+        actors.push(start(bins, "hri-actor", &format!("actor-{}-{}", spec.site, spec.robot), &cmd.actor(spec), &logs)?);
+    }
+    info!(actors = actors.len(), "fleet running");
+
+    let remaining = o.timeout.saturating_sub(started.elapsed());
+    let status = learner.wait_timeout(remaining)?;
+    if !status.success() {
+        return Err(failed("learner", format!("exited with {status}; log:\n{}", learner.log_tail(15))));
+    }
+    for a in &mut actors {
+        if !a.running() {
+            return Err(failed(&a.name, format!("stopped early; log:\n{}", a.log_tail(15))));
+        }
+    }
+    // Let every robot act on the newest weights for a while, then stop them:
+    // each drains its outbox before it exits.
+    std::thread::sleep(o.linger);
+    let mut lines = Vec::new();
+    for a in &mut actors {
+        a.terminate(Duration::from_secs(120));
+        lines.push(actor_summary(a)?);
+    }
+    let replay = replay_stats(&session, "main").ok_or_else(|| failed("replay", "does not answer stats"))?;
+    let episodes = episodes.lock().expect("episodes lock").clone();
+    router.terminate(Duration::from_secs(5));
+    Ok(FleetReport { episodes, actors: lines, replay, seconds: started.elapsed().as_secs_f64() })
+}

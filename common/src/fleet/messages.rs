@@ -1,0 +1,455 @@
+//! The fleet's messages (DESIGN 3-4). Each has a `to_bytes` and a
+//! `from_bytes` that checks the header ([`super::wire`]) and then the
+//! content: frame sizes that match the planes, actions and events in range,
+//! ids that are valid key segments, finite numbers. A message that fails is
+//! refused with the reason; nothing a peer sends can make a process panic.
+//!
+//! Frames travel as raw u8 planes (8 gray then 8 depth frames, each
+//! frame_size x frame_size, row-major, oldest first; depth as the dataset
+//! codes it: 0 nearest, 255 far or no reading). No compression: the sensor
+//! noise makes frames nearly incompressible.
+
+use super::keys::{check_id, RobotId};
+use super::wire::{decode, encode, MessageKind, WireError};
+use crate::{Action, Events, State, Step, FRAMES_PER_STATE};
+use serde::{Deserialize, Serialize};
+
+/// Frame sides accepted on the wire (the nets take 100 and up).
+pub const MAX_FRAME_SIZE: usize = 1024;
+
+fn invalid(kind: MessageKind, reason: impl Into<String>) -> WireError {
+    WireError::Invalid { kind, reason: reason.into() }
+}
+
+/// A state's planes as they travel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frames {
+    pub frame_size: u32,
+    pub gray: Vec<u8>,
+    pub depth: Vec<u8>,
+}
+
+impl Frames {
+    pub fn from_state(s: &State) -> Frames {
+        Frames { frame_size: s.frame_size as u32, gray: s.gray.clone(), depth: s.depth.clone() }
+    }
+
+    pub fn into_state(self) -> State {
+        State { frame_size: self.frame_size as usize, gray: self.gray, depth: self.depth }
+    }
+
+    fn check(&self, kind: MessageKind) -> Result<(), WireError> {
+        let n = self.frame_size as usize;
+        if !(1..=MAX_FRAME_SIZE).contains(&n) {
+            return Err(invalid(kind, format!("frame size {n} is outside 1..={MAX_FRAME_SIZE}")));
+        }
+        let want = FRAMES_PER_STATE * n * n;
+        if self.gray.len() != want || self.depth.len() != want {
+            return Err(invalid(
+                kind,
+                format!(
+                    "a {n}x{n} state has {want} bytes per modality, got gray {} and depth {}",
+                    self.gray.len(),
+                    self.depth.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn action_from(kind: MessageKind, a: u8) -> Result<Action, WireError> {
+    Action::from_index(a as usize).ok_or_else(|| invalid(kind, format!("action {a} is not one of 0..3")))
+}
+
+/// One interaction step from a robot: s(t), a(t) and how it was chosen, e(t+1),
+/// whether step t+1 ends the episode, ids and a timestamp. s(t+1) is the next
+/// step's state and is not sent twice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepMessage {
+    pub robot: RobotId,
+    /// The robot's outbox (random, drawn when the outbox was created): a robot
+    /// that starts again with a fresh outbox is a new stream of steps.
+    pub outbox: u64,
+    /// Per outbox, from 0, one per step ever taken: the outbox's order and the
+    /// acknowledgement's unit.
+    pub seq: u64,
+    pub episode: u32,
+    pub step: u32,
+    pub state: Frames,
+    pub action: u8,
+    /// Greedy (true) or random (false).
+    pub greedy: bool,
+    pub epsilon: f32,
+    /// Weights version the policy acted with (0: none, random).
+    pub policy_version: u64,
+    /// handshake, eye contact, smile.
+    pub events: [bool; 3],
+    pub terminal: bool,
+    /// Milliseconds since the Unix epoch, on the robot.
+    pub timestamp_ms: u64,
+}
+
+/// How an action was chosen, for the step message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChoiceInfo {
+    pub greedy: bool,
+    pub epsilon: f32,
+    pub policy_version: u64,
+}
+
+impl StepMessage {
+    pub fn new(
+        robot: RobotId,
+        outbox: u64,
+        seq: u64,
+        step: &Step,
+        choice: ChoiceInfo,
+        timestamp_ms: u64,
+    ) -> StepMessage {
+        StepMessage {
+            robot,
+            outbox,
+            seq,
+            episode: step.episode,
+            step: step.index,
+            state: Frames::from_state(&step.state),
+            action: step.action.index() as u8,
+            greedy: choice.greedy,
+            epsilon: choice.epsilon,
+            policy_version: choice.policy_version,
+            events: step.events.to_bools(),
+            terminal: step.terminal,
+            timestamp_ms,
+        }
+    }
+
+    /// The step as the learner sees it (no label: the nets never see one).
+    pub fn to_step(&self) -> Step {
+        Step {
+            episode: self.episode,
+            index: self.step,
+            state: self.state.clone().into_state(),
+            action: Action::from_index(self.action as usize).unwrap_or(Action::Wait),
+            events: Events::from_array(self.events),
+            terminal: self.terminal,
+            label: None,
+        }
+    }
+
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::Step, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<StepMessage, WireError> {
+        let m: StepMessage = decode(bytes, MessageKind::Step)?;
+        let kind = MessageKind::Step;
+        check_id("site", &m.robot.site).map_err(|e| invalid(kind, e.to_string()))?;
+        check_id("robot", &m.robot.robot).map_err(|e| invalid(kind, e.to_string()))?;
+        m.state.check(kind)?;
+        action_from(kind, m.action)?;
+        if !(0.0..=1.0).contains(&m.epsilon) {
+            return Err(invalid(kind, format!("epsilon {} is outside [0, 1]", m.epsilon)));
+        }
+        Ok(m)
+    }
+}
+
+/// The replay service's acknowledgement to one robot's outbox: every step
+/// with a sequence number below `next_expected` is stored durably.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AckMessage {
+    pub outbox: u64,
+    pub next_expected: u64,
+}
+
+impl AckMessage {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::Ack, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<AckMessage, WireError> {
+        decode(bytes, MessageKind::Ack)
+    }
+}
+
+/// The learner's request for a minibuffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SampleRequest {
+    /// How many distinct transitions, uniformly without replacement (fewer
+    /// when fewer are sampleable).
+    pub count: u32,
+    /// Seeds the replay service's draw, so a learning phase is reproducible
+    /// from the same memory.
+    pub seed: u64,
+}
+
+/// The most transitions one query may ask for.
+pub const MAX_SAMPLE: u32 = 100_000;
+
+impl SampleRequest {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::SampleRequest, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<SampleRequest, WireError> {
+        let r: SampleRequest = decode(bytes, MessageKind::SampleRequest)?;
+        if r.count == 0 || r.count > MAX_SAMPLE {
+            return Err(invalid(MessageKind::SampleRequest, format!("count {} is outside 1..={MAX_SAMPLE}", r.count)));
+        }
+        Ok(r)
+    }
+}
+
+/// One transition (s, a, e, terminal, s') of a minibuffer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TransitionMessage {
+    pub robot: RobotId,
+    pub episode: u32,
+    pub step: u32,
+    pub state: Frames,
+    pub action: u8,
+    pub events: [bool; 3],
+    pub terminal: bool,
+    /// s(t+1); None only when terminal.
+    pub next_state: Option<Frames>,
+}
+
+/// Part `index` of `of` of the answer to a sample request: the replay
+/// service answers a minibuffer in chunks, each a message under the limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleChunk {
+    pub index: u32,
+    pub of: u32,
+    pub transitions: Vec<TransitionMessage>,
+}
+
+impl SampleChunk {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::SampleChunk, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<SampleChunk, WireError> {
+        let kind = MessageKind::SampleChunk;
+        let c: SampleChunk = decode(bytes, kind)?;
+        if c.index >= c.of {
+            return Err(invalid(kind, format!("chunk {} of {}", c.index, c.of)));
+        }
+        for t in &c.transitions {
+            t.state.check(kind)?;
+            action_from(kind, t.action)?;
+            match &t.next_state {
+                Some(next) => {
+                    next.check(kind)?;
+                    if next.frame_size != t.state.frame_size {
+                        return Err(invalid(kind, "next state's frame size differs from the state's"));
+                    }
+                }
+                None if !t.terminal => return Err(invalid(kind, "a non-terminal transition without a next state")),
+                None => {}
+            }
+        }
+        Ok(c)
+    }
+}
+
+/// Counts for one robot in the replay service.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RobotCounts {
+    pub robot: RobotId,
+    pub outbox: u64,
+    /// Distinct steps stored (ever, evicted ones included).
+    pub stored: u64,
+    /// Steps received again and dropped as duplicates.
+    pub duplicates: u64,
+    /// The acknowledgement: every seq below this is stored.
+    pub next_expected: u64,
+}
+
+/// What a replay shard holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplayStats {
+    pub shard: String,
+    pub capacity: u64,
+    /// Steps in memory now.
+    pub in_memory: u64,
+    /// Transitions that can be sampled now (linked to a successor, or terminal).
+    pub sampleable: u64,
+    pub evicted: u64,
+    /// Messages refused (bad schema, size, content), by any sender.
+    pub refused: u64,
+    pub robots: Vec<RobotCounts>,
+}
+
+impl ReplayStats {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::Stats, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<ReplayStats, WireError> {
+        decode(bytes, MessageKind::Stats)
+    }
+
+    /// Distinct steps stored from all robots.
+    pub fn total_stored(&self) -> u64 {
+        self.robots.iter().map(|r| r.stored).sum()
+    }
+}
+
+/// New weights from the learner: a safetensors file (the same bytes as the
+/// checkpoint's), its net and version.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WeightsMessage {
+    /// "qnet" or "pnet".
+    pub net: String,
+    pub version: u64,
+    pub frame_size: u32,
+    /// Steps the replay service held when these weights were trained (for a
+    /// fleet-wide epsilon schedule).
+    pub fleet_steps: u64,
+    pub safetensors: Vec<u8>,
+}
+
+impl WeightsMessage {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::Weights, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<WeightsMessage, WireError> {
+        let w: WeightsMessage = decode(bytes, MessageKind::Weights)?;
+        if w.net != "qnet" && w.net != "pnet" {
+            return Err(invalid(MessageKind::Weights, format!("unknown net {:?}", w.net)));
+        }
+        Ok(w)
+    }
+}
+
+/// What one learning phase did, for monitors and the main job's summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeReport {
+    /// The weights version published after it.
+    pub version: u64,
+    pub transitions: u64,
+    pub pnet_loss: Option<f32>,
+    pub pnet_accuracy: Option<f32>,
+    pub mean_reward: f32,
+    pub seconds: f32,
+    /// Steps stored in the replay service when the phase started.
+    pub replay_steps: u64,
+}
+
+impl EpisodeReport {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        encode(MessageKind::EpisodeReport, self)
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<EpisodeReport, WireError> {
+        decode(bytes, MessageKind::EpisodeReport)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fleet::wire::{HEADER_LEN, MAX_PAYLOAD, SCHEMA_VERSION};
+    use proptest::prelude::*;
+
+    fn step_message(n: usize) -> StepMessage {
+        let mut state = State::blank(n);
+        state.gray[7] = 200;
+        let step = Step {
+            episode: 2,
+            index: 5,
+            state,
+            action: Action::WaveHand,
+            events: Events { handshake: false, eye_contact: true, smile: true },
+            terminal: false,
+            label: Some(Action::Handshake),
+        };
+        let choice = ChoiceInfo { greedy: true, epsilon: 0.25, policy_version: 3 };
+        StepMessage::new(RobotId::new("reception", "r1").unwrap(), 9, 41, &step, choice, 1_700_000_000_000)
+    }
+
+    #[test]
+    fn a_step_round_trips_and_never_carries_the_label() {
+        let m = step_message(100);
+        let bytes = m.to_bytes();
+        assert!(bytes.len() > 2 * 8 * 100 * 100 && bytes.len() < 2 * 8 * 100 * 100 + 200, "{}", bytes.len());
+        let back = StepMessage::from_bytes(&bytes).unwrap();
+        assert_eq!(back, m);
+        let step = back.to_step();
+        assert_eq!((step.episode, step.index, step.action, step.label), (2, 5, Action::WaveHand, None));
+        assert_eq!(step.state.gray[7], 200);
+    }
+
+    #[test]
+    fn other_schemas_kinds_sizes_and_contents_are_refused_with_the_reason() {
+        let bytes = step_message(100).to_bytes();
+        let mut other = bytes.clone();
+        other[4..6].copy_from_slice(&(SCHEMA_VERSION + 1).to_le_bytes());
+        assert_eq!(StepMessage::from_bytes(&other), Err(WireError::Schema { found: 2, expected: 1 }));
+        assert_eq!(StepMessage::from_bytes(b"{\"json\": 1}"), Err(WireError::NotOurs));
+        assert_eq!(StepMessage::from_bytes(&bytes[..3]), Err(WireError::Truncated(3)));
+        assert!(matches!(AckMessage::from_bytes(&bytes), Err(WireError::WrongKind { .. })));
+        assert!(matches!(StepMessage::from_bytes(&bytes[..bytes.len() - 1]), Err(WireError::Body { .. })));
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(matches!(StepMessage::from_bytes(&longer), Err(WireError::Body { .. })));
+        let huge = vec![0u8; MAX_PAYLOAD + 1];
+        assert!(matches!(StepMessage::from_bytes(&huge), Err(WireError::TooLarge { .. })));
+
+        let mut m = step_message(100);
+        m.state.gray.pop();
+        let err = StepMessage::from_bytes(&m.to_bytes()).unwrap_err().to_string();
+        assert!(err.contains("80000 bytes per modality, got gray 79999"), "{err}");
+        let mut m = step_message(100);
+        m.action = 4;
+        assert!(StepMessage::from_bytes(&m.to_bytes()).unwrap_err().to_string().contains("action 4"));
+        let mut m = step_message(100);
+        m.epsilon = f32::NAN;
+        assert!(StepMessage::from_bytes(&m.to_bytes()).is_err());
+        let mut m = step_message(100);
+        m.robot.site = "a/b".into();
+        assert!(StepMessage::from_bytes(&m.to_bytes()).unwrap_err().to_string().contains("not a valid id"));
+        let chunk = SampleChunk {
+            index: 0,
+            of: 1,
+            transitions: vec![TransitionMessage {
+                robot: m.robot.clone(),
+                episode: 0,
+                step: 0,
+                state: Frames::from_state(&State::blank(100)),
+                action: 1,
+                events: [false; 3],
+                terminal: false,
+                next_state: None,
+            }],
+        };
+        assert!(SampleChunk::from_bytes(&chunk.to_bytes()).unwrap_err().to_string().contains("without a next state"));
+        assert!(SampleRequest::from_bytes(&SampleRequest { count: 0, seed: 1 }.to_bytes()).is_err());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        #[test]
+        fn random_bytes_never_panic(body in proptest::collection::vec(any::<u8>(), 0..256), kind in 1u8..8) {
+            let mut bytes = b"HRIF".to_vec();
+            bytes.extend_from_slice(&SCHEMA_VERSION.to_le_bytes());
+            bytes.push(kind);
+            bytes.extend_from_slice(&body);
+            let _ = StepMessage::from_bytes(&bytes);
+            let _ = SampleChunk::from_bytes(&bytes);
+            let _ = ReplayStats::from_bytes(&bytes);
+            let _ = WeightsMessage::from_bytes(&bytes);
+            let _ = EpisodeReport::from_bytes(&bytes);
+            let _ = AckMessage::from_bytes(&bytes[..bytes.len().min(HEADER_LEN + 3)]);
+        }
+
+        #[test]
+        fn every_truncation_of_a_step_is_refused(cut in 0usize..(2 * 8 * 100 * 100 + 60)) {
+            let bytes = step_message(100).to_bytes();
+            prop_assume!(cut < bytes.len());
+            prop_assert!(StepMessage::from_bytes(&bytes[..cut]).is_err());
+        }
+    }
+}

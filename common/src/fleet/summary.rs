@@ -1,0 +1,37 @@
+//! What an actor did, printed at its end as one JSON line after
+//! [`SUMMARY_MARKER`] on stdout, for the launcher and the tests to read.
+
+use crate::NUM_ACTIONS;
+use serde::{Deserialize, Serialize};
+
+/// The marker of the summary line on stdout.
+pub const SUMMARY_MARKER: &str = "HRI-ACTOR-SUMMARY ";
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ActorSummary {
+    pub site: String,
+    pub robot: String,
+    pub steps: usize,
+    pub episodes: usize,
+    pub actions: [usize; NUM_ACTIONS],
+    /// Weights versions acted with, in the order they came.
+    pub versions: Vec<u64>,
+    pub final_version: u64,
+    pub steps_per_second: f64,
+    /// Steps not acknowledged when the actor stopped.
+    pub outbox_depth: usize,
+    pub acknowledged: u64,
+    /// Times the uplink went back and resent unacknowledged steps (outages).
+    pub resends: u64,
+}
+
+impl ActorSummary {
+    /// The summary line in a process's stdout, if there is one.
+    pub fn find_in(stdout: &str) -> Option<Result<ActorSummary, serde_json::Error>> {
+        stdout.lines().find_map(|l| l.strip_prefix(SUMMARY_MARKER)).map(serde_json::from_str)
+    }
+
+    pub fn to_line(&self) -> String {
+        format!("{SUMMARY_MARKER}{}", serde_json::to_string(self).expect("serialisable"))
+    }
+}

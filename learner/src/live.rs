@@ -1,0 +1,255 @@
+//! The fleet's learner (DESIGN 5), episodic mode: waits until the fleet has
+//! put a configured number of new steps into the replay service, runs
+//! Algorithm 1's learning phase on minibuffers sampled from it, then
+//! checkpoints and publishes weights version N+1 (Qnet for the actors, Pnet
+//! for inspection). The checkpoint's `qnet.safetensors` is the broadcast
+//! payload, byte for byte. Restarting with `resume` continues from the newest
+//! checkpoint, the version counter intact, and publishes it again at once.
+
+use crate::checkpoint::{PNET_FILE, QNET_FILE};
+use crate::config::TrainConfig;
+use crate::offline::{save_progress, start_trainer};
+use crate::replay_memory::{ReplayMemory, StepKey, Transition};
+use crate::stats::EpisodeStats;
+use crate::{LearnerError, Result};
+use hri_broker::Endpoints;
+use hri_common::fleet::keys::{alive_key, sample_key, stats_key, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
+use hri_common::fleet::{EpisodeReport, ReplayStats, RobotId, SampleChunk, SampleRequest, WeightsMessage};
+use hri_common::{Action, Events};
+use rand::RngCore;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tracing::{info, info_span, warn};
+use zenoh::qos::CongestionControl;
+use zenoh::query::ConsolidationMode;
+use zenoh::Wait;
+
+#[derive(Debug, Clone)]
+pub struct LiveRun {
+    pub zenoh: PathBuf,
+    pub endpoints: Endpoints,
+    pub shard: String,
+    pub out: PathBuf,
+    /// Learning phases to run (in all, counting resumed ones).
+    pub episodes: u64,
+    /// New steps across the fleet that make an episode.
+    pub episode_steps: u64,
+    pub config: TrainConfig,
+    pub resume: bool,
+    /// How long one replay-service query may take.
+    pub query_timeout: Duration,
+}
+
+fn zerr(e: impl std::fmt::Display) -> LearnerError {
+    LearnerError::Zenoh(e.to_string())
+}
+
+/// The replay service, seen as the learning phase's replay memory.
+pub struct RemoteReplay {
+    session: zenoh::Session,
+    shard: String,
+    timeout: Duration,
+    streams: Mutex<HashMap<RobotId, u32>>,
+}
+
+impl RemoteReplay {
+    pub fn new(session: zenoh::Session, shard: &str, timeout: Duration) -> RemoteReplay {
+        RemoteReplay { session, shard: shard.to_string(), timeout, streams: Mutex::new(HashMap::new()) }
+    }
+
+    /// The shard's stats, or None when it does not answer.
+    pub fn stats(&self) -> Result<Option<ReplayStats>> {
+        let replies = self.session.get(stats_key(&self.shard)).timeout(self.timeout).wait().map_err(zerr)?;
+        while let Ok(reply) = replies.recv() {
+            if let Ok(sample) = reply.result() {
+                return Ok(Some(ReplayStats::from_bytes(&sample.payload().to_bytes())?));
+            }
+        }
+        Ok(None)
+    }
+
+    fn stream(&self, robot: &RobotId) -> u32 {
+        let mut s = self.streams.lock().expect("streams lock");
+        let n = s.len() as u32;
+        *s.entry(robot.clone()).or_insert(n)
+    }
+}
+
+impl ReplayMemory for RemoteReplay {
+    fn sampleable(&self) -> usize {
+        self.stats().ok().flatten().map_or(0, |s| s.sampleable as usize)
+    }
+
+    fn sample_minibuffer(&self, n: usize, rng: &mut dyn RngCore) -> Result<Vec<Transition>> {
+        let request = SampleRequest { count: n.clamp(1, u32::MAX as usize) as u32, seed: rng.next_u64() };
+        let replies = self
+            .session
+            .get(sample_key(&self.shard))
+            .payload(request.to_bytes())
+            // Every chunk answers under the same key: keep them all.
+            .consolidation(ConsolidationMode::None)
+            .timeout(self.timeout)
+            .wait()
+            .map_err(zerr)?;
+        let mut chunks: Vec<Option<SampleChunk>> = Vec::new();
+        while let Ok(reply) = replies.recv() {
+            match reply.result() {
+                Ok(sample) => {
+                    let chunk = SampleChunk::from_bytes(&sample.payload().to_bytes())?;
+                    if chunks.is_empty() {
+                        chunks = vec![None; chunk.of as usize];
+                    }
+                    if chunk.of as usize != chunks.len() {
+                        return Err(LearnerError::Replay("sample chunks disagree on their count".into()));
+                    }
+                    let i = chunk.index as usize;
+                    chunks[i] = Some(chunk);
+                }
+                Err(e) => {
+                    return Err(LearnerError::Replay(format!(
+                        "the replay service refused the sample: {}",
+                        e.payload().try_to_string().unwrap_or_default()
+                    )))
+                }
+            }
+        }
+        let missing = chunks.iter().filter(|c| c.is_none()).count();
+        if chunks.is_empty() || missing > 0 {
+            return Err(LearnerError::Replay(format!(
+                "incomplete minibuffer from shard {}: {missing} of {} chunks missing (timeout {} s)",
+                self.shard,
+                chunks.len(),
+                self.timeout.as_secs()
+            )));
+        }
+        let mut out = Vec::with_capacity(n);
+        for t in chunks.into_iter().flatten().flat_map(|c| c.transitions) {
+            let key = StepKey { stream: self.stream(&t.robot), episode: t.episode, index: t.step };
+            out.push(Transition {
+                key,
+                state: Arc::new(t.state.into_state()),
+                action: Action::from_index(t.action as usize).unwrap_or(Action::Wait),
+                events: Events::from_array(t.events),
+                terminal: t.terminal,
+                next_state: t.next_state.map(|f| Arc::new(f.into_state())),
+            });
+        }
+        Ok(out)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct LiveOutcome {
+    pub history: Vec<EpisodeStats>,
+    pub resumed_from: Option<u64>,
+    pub checkpoint: Option<PathBuf>,
+}
+
+/// The newest Qnet, answered to `hri/v1/model/qnet/latest`.
+type Latest = Arc<Mutex<Option<Vec<u8>>>>;
+
+fn weights_message(
+    dir: &Path,
+    file: &str,
+    net: &str,
+    version: u64,
+    frame_size: usize,
+    fleet_steps: u64,
+) -> Result<Vec<u8>> {
+    let path = dir.join(file);
+    let safetensors = std::fs::read(&path).map_err(|source| LearnerError::Io { path, source })?;
+    Ok(WeightsMessage { net: net.into(), version, frame_size: frame_size as u32, fleet_steps, safetensors }.to_bytes())
+}
+
+fn publish(session: &zenoh::Session, key: &str, bytes: Vec<u8>) -> Result<()> {
+    session.put(key, bytes).congestion_control(CongestionControl::Block).wait().map_err(zerr)
+}
+
+/// Runs the learner until `run.episodes` learning phases are done.
+pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
+    let span = info_span!("learner", shard = %run.shard);
+    let _enter = span.enter();
+    let config = hri_broker::load_config(&run.zenoh, &run.endpoints)?;
+    let session = zenoh::open(config).wait().map_err(zerr)?;
+    let _alive = session.liveliness().declare_token(alive_key("learner", &run.shard)).wait().map_err(zerr)?;
+    let latest: Latest = Arc::new(Mutex::new(None));
+    let answer = latest.clone();
+    let _latest_q = session
+        .declare_queryable(QNET_LATEST)
+        .callback(move |query| {
+            if let Some(bytes) = answer.lock().expect("latest lock").clone() {
+                let _ = query.reply(QNET_LATEST, bytes).wait();
+            }
+        })
+        .wait()
+        .map_err(zerr)?;
+    let replay = RemoteReplay::new(session.clone(), &run.shard, run.query_timeout);
+    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume)?;
+    let frame_size = run.config.frame_size;
+    let mut checkpoint = None;
+    if let (Some(done), Some(dir)) = (resumed_from, crate::checkpoint::latest_dir(&run.out)?) {
+        let bytes = weights_message(&dir, QNET_FILE, "qnet", done, frame_size, 0)?;
+        *latest.lock().expect("latest lock") = Some(bytes.clone());
+        publish(&session, QNET, bytes)?;
+        info!(version = done, "published the resumed weights");
+    }
+    let mut last_total = match replay.stats()? {
+        Some(s) if resumed_from.is_some() => s.total_stored(),
+        _ => 0,
+    };
+    while trainer.progress().episodes_done < run.episodes {
+        // Wait for the episode's data: `episode_steps` new steps across the fleet.
+        let waited = Instant::now();
+        let mut last_line = Instant::now() - Duration::from_secs(60);
+        let stats = loop {
+            if let Some(s) = replay.stats()? {
+                let new = s.total_stored().saturating_sub(last_total);
+                if new >= run.episode_steps && s.sampleable >= run.config.minibatch_size as u64 {
+                    break s;
+                }
+                if last_line.elapsed() >= Duration::from_secs(5) {
+                    info!(
+                        new_steps = new,
+                        of = run.episode_steps,
+                        robots = s.robots.len(),
+                        waited_s = waited.elapsed().as_secs(),
+                        "waiting for the fleet's steps"
+                    );
+                    last_line = Instant::now();
+                }
+            } else if last_line.elapsed() >= Duration::from_secs(5) {
+                warn!(shard = %run.shard, "the replay service does not answer");
+                last_line = Instant::now();
+            }
+            std::thread::sleep(Duration::from_millis(500));
+        };
+        let fleet_steps = stats.total_stored();
+        last_total = fleet_steps;
+        let episode = trainer.learning_phase(&replay)?;
+        history.push(episode.clone());
+        let dir = save_progress(&run.out, &trainer, &run.config, &history)?;
+        let version = trainer.progress().episodes_done;
+        let qnet = weights_message(&dir, QNET_FILE, "qnet", version, frame_size, fleet_steps)?;
+        *latest.lock().expect("latest lock") = Some(qnet.clone());
+        publish(&session, QNET, qnet)?;
+        publish(&session, PNET, weights_message(&dir, PNET_FILE, "pnet", version, frame_size, fleet_steps)?)?;
+        let report = EpisodeReport {
+            version,
+            transitions: episode.transitions,
+            pnet_loss: episode.pnet_loss,
+            pnet_accuracy: episode.pnet_accuracy_all,
+            mean_reward: episode.mean_reward,
+            seconds: episode.seconds as f32,
+            replay_steps: fleet_steps,
+        };
+        publish(&session, LEARNER_EPISODE, report.to_bytes())?;
+        info!(version, fleet_steps, checkpoint = %dir.display(), "published weights");
+        checkpoint = Some(dir);
+    }
+    // Stay a moment so the last broadcast and `latest` queries are served.
+    std::thread::sleep(Duration::from_millis(500));
+    let _ = session.close().wait();
+    Ok(LiveOutcome { history, resumed_from, checkpoint })
+}

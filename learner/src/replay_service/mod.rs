@@ -1,0 +1,13 @@
+//! The replay service (DESIGN 7): subscribes to every site's steps, keeps
+//! them durably, acknowledges them to the actors, and answers the learner's
+//! minibuffer queries and anyone's stats queries.
+//!
+//! - [`store`]: de-duplication, successor links, FIFO memory, ack state;
+//! - [`log`]: the append-only log that makes an acknowledgement a promise;
+//! - [`service`]: the Zenoh side.
+
+pub mod log;
+pub mod service;
+pub mod store;
+
+pub use service::{run_replay, ReplayConfig};
