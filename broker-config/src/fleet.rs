@@ -147,6 +147,21 @@ pub struct ActorSpec {
     pub seed: u64,
 }
 
+/// The learner process's settings.
+#[derive(Debug, Clone)]
+pub struct LearnerSpec {
+    pub out: PathBuf,
+    pub episodes: u64,
+    pub episode_steps: u64,
+    pub frame_size: usize,
+    pub minibuffer: usize,
+    pub replays: usize,
+    pub config: Option<PathBuf>,
+    pub resume: bool,
+    /// More flags (e.g. `--mode continuous`).
+    pub extra: Vec<String>,
+}
+
 /// The command lines of the fleet's processes, for one router endpoint and config folder.
 #[derive(Debug, Clone)]
 pub struct Cmdlines {
@@ -173,22 +188,26 @@ impl Cmdlines {
         a
     }
 
-    pub fn learner(&self, o: &FleetOptions) -> Vec<String> {
+    pub fn learner(&self, spec: &LearnerSpec) -> Vec<String> {
         let mut a = vec!["train".to_string()];
         a.extend(self.client("learner.json5"));
         for (flag, value) in [
-            ("--out", o.out.join("learner").display().to_string()),
-            ("--episodes", o.episodes.to_string()),
-            ("--episode-steps", o.episode_steps.to_string()),
-            ("--frame-size", o.frame_size.to_string()),
-            ("--minibuffer", o.minibuffer.to_string()),
-            ("--replays", o.replays.to_string()),
+            ("--out", spec.out.display().to_string()),
+            ("--episodes", spec.episodes.to_string()),
+            ("--episode-steps", spec.episode_steps.to_string()),
+            ("--frame-size", spec.frame_size.to_string()),
+            ("--minibuffer", spec.minibuffer.to_string()),
+            ("--replays", spec.replays.to_string()),
         ] {
             a.extend([flag.to_string(), value]);
         }
-        if let Some(c) = &o.learner_config {
+        if let Some(c) = &spec.config {
             a.extend(["--config".into(), c.display().to_string()]);
         }
+        if spec.resume {
+            a.push("--resume".into());
+        }
+        a.extend(spec.extra.iter().cloned());
         a
     }
 
@@ -250,7 +269,18 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
     }
     info!(endpoint, "router up");
     let _replay = start(bins, "hri-replay", "replay", &cmd.replay(&o.out.join("replay")), &logs)?;
-    let mut learner = start(bins, "hri-learner", "learner", &cmd.learner(o), &logs)?;
+    let spec = LearnerSpec {
+        out: o.out.join("learner"),
+        episodes: o.episodes,
+        episode_steps: o.episode_steps,
+        frame_size: o.frame_size,
+        minibuffer: o.minibuffer,
+        replays: o.replays,
+        config: o.learner_config.clone(),
+        resume: false,
+        extra: vec![],
+    };
+    let mut learner = start(bins, "hri-learner", "learner", &cmd.learner(&spec), &logs)?;
 
     let session = client(&o.configs, &endpoint)?;
     let episodes: Arc<Mutex<Vec<EpisodeReport>>> = Arc::default();

@@ -26,6 +26,19 @@ use zenoh::qos::CongestionControl;
 use zenoh::query::ConsolidationMode;
 use zenoh::Wait;
 
+/// When the learner runs a learning phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LiveMode {
+    /// Algorithm 1 (DESIGN 5): one learning phase per `episode_steps` new
+    /// steps across the fleet; weights published after each.
+    Episodic { episode_steps: u64 },
+    /// Ape-X style: learning phases back to back, as long as the transitions
+    /// replayed stay within `samples_per_insert` per step stored (Reverb's
+    /// limit: a slow fleet is not over-fitted, a fast one not ignored);
+    /// weights published every `publish_every` phases.
+    Continuous { samples_per_insert: f64, publish_every: u64 },
+}
+
 #[derive(Debug, Clone)]
 pub struct LiveRun {
     pub zenoh: PathBuf,
@@ -34,8 +47,7 @@ pub struct LiveRun {
     pub out: PathBuf,
     /// Learning phases to run (in all, counting resumed ones).
     pub episodes: u64,
-    /// New steps across the fleet that make an episode.
-    pub episode_steps: u64,
+    pub mode: LiveMode,
     pub config: TrainConfig,
     pub resume: bool,
     /// How long one replay-service query may take.
@@ -199,20 +211,36 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         Some(s) if resumed_from.is_some() => s.total_stored(),
         _ => 0,
     };
+    let mut replayed: u64 = history.iter().map(|h| h.transitions).sum();
     while trainer.progress().episodes_done < run.episodes {
-        // Wait for the episode's data: `episode_steps` new steps across the fleet.
+        // Wait until the mode allows the next learning phase.
         let waited = Instant::now();
         let mut last_line = Instant::now() - Duration::from_secs(60);
         let stats = loop {
             if let Some(s) = replay.stats()? {
-                let new = s.total_stored().saturating_sub(last_total);
-                if new >= run.episode_steps && s.sampleable >= run.config.minibatch_size as u64 {
+                let total = s.total_stored();
+                let enough = s.sampleable >= run.config.minibatch_size as u64;
+                let (ready, why) = match run.mode {
+                    LiveMode::Episodic { episode_steps } => {
+                        let new = total.saturating_sub(last_total);
+                        (new >= episode_steps, format!("{new} of {episode_steps} new steps"))
+                    }
+                    LiveMode::Continuous { samples_per_insert, .. } => {
+                        let planned = run.config.replays_per_episode as u64
+                            * (run.config.minibuffer_size as u64).min(s.sampleable);
+                        let allowed = (samples_per_insert * total as f64) as u64;
+                        (
+                            replayed + planned <= allowed,
+                            format!("{} replayed + {planned} planned, {allowed} allowed by {total} steps", replayed),
+                        )
+                    }
+                };
+                if ready && enough {
                     break s;
                 }
                 if last_line.elapsed() >= Duration::from_secs(5) {
                     info!(
-                        new_steps = new,
-                        of = run.episode_steps,
+                        progress = why,
                         robots = s.robots.len(),
                         waited_s = waited.elapsed().as_secs(),
                         "waiting for the fleet's steps"
@@ -228,9 +256,20 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         let fleet_steps = stats.total_stored();
         last_total = fleet_steps;
         let episode = trainer.learning_phase(&replay)?;
+        replayed += episode.transitions;
         history.push(episode.clone());
         let dir = save_progress(&run.out, &trainer, &run.config, &history)?;
         let version = trainer.progress().episodes_done;
+        checkpoint = Some(dir.clone());
+        let publish_now = match run.mode {
+            LiveMode::Episodic { .. } => true,
+            LiveMode::Continuous { publish_every, .. } => {
+                version % publish_every.max(1) == 0 || version >= run.episodes
+            }
+        };
+        if !publish_now {
+            continue;
+        }
         let qnet = weights_message(&dir, QNET_FILE, "qnet", version, frame_size, fleet_steps)?;
         *latest.lock().expect("latest lock") = Some(qnet.clone());
         publish(&session, QNET, qnet)?;
@@ -246,7 +285,6 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         };
         publish(&session, LEARNER_EPISODE, report.to_bytes())?;
         info!(version, fleet_steps, checkpoint = %dir.display(), "published weights");
-        checkpoint = Some(dir);
     }
     // Stay a moment so the last broadcast and `latest` queries are served.
     std::thread::sleep(Duration::from_millis(500));

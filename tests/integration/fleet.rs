@@ -3,7 +3,9 @@
 //! from the workspace's binaries (`cargo build --workspace --bins`; `cargo
 //! test --workspace` builds them).
 
-use hri_broker::fleet::{actor_summary, client, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions};
+use hri_broker::fleet::{
+    actor_summary, client, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, LearnerSpec,
+};
 use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
 use hri_common::fleet::ActorSummary;
 use std::path::{Path, PathBuf};
@@ -100,6 +102,26 @@ impl Bench {
         start(&self.bins, "hri-actor", &format!("actor-{site}"), &self.cmd.actor(&spec), &self.logs()).unwrap()
     }
 
+    /// A learner that trains until `episodes` are done, in `out`.
+    fn learner(&self, name: &str, episodes: u64, resume: bool) -> Proc {
+        self.learner_with(name, episodes, resume, vec![])
+    }
+
+    fn learner_with(&self, name: &str, episodes: u64, resume: bool, extra: Vec<String>) -> Proc {
+        let spec = LearnerSpec {
+            out: self.dir.path().join("learner"),
+            episodes,
+            episode_steps: 60,
+            frame_size: 100,
+            minibuffer: 60,
+            replays: 1,
+            config: None,
+            resume,
+            extra,
+        };
+        start(&self.bins, "hri-learner", name, &self.cmd.learner(&spec), &self.logs()).unwrap()
+    }
+
     /// Waits for an actor to finish and returns its summary.
     fn finish(&self, a: &mut Proc) -> ActorSummary {
         let status = a.wait_timeout(Duration::from_secs(180)).unwrap();
@@ -174,4 +196,125 @@ fn a_crash_of_the_replay_service_loses_no_acknowledged_step() {
     );
     let expected = STEPS as u64;
     assert_eq!((stats.total_stored(), stats.in_memory, stats.robots[0].next_expected), (expected, expected, expected));
+}
+
+#[test]
+fn a_restarted_learner_resumes_with_its_version_counter_and_robots_follow() {
+    let bench = Bench::new();
+    let _router = bench.router("router");
+    let _replay = bench.replay("replay");
+    let mut actor = bench.actor("reception", 0, 20.0);
+    let mut first = bench.learner("learner-1", 1, false);
+    assert!(first.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", first.log_tail(20));
+    // Started again: it republishes version 1 at once, then trains version 2.
+    let mut second = bench.learner("learner-2", 2, true);
+    assert!(second.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", second.log_tail(20));
+    let log = std::fs::read_to_string(bench.logs().join("learner-2.log")).unwrap();
+    assert!(log.contains("resumed from checkpoint") && log.contains("published the resumed weights"), "{log}");
+    let out = std::fs::read_to_string(bench.logs().join("learner-2.out")).unwrap();
+    assert!(out.contains("resumed after episode 1"), "{out}");
+    assert!(bench.dir.path().join("learner/checkpoints/episode-0002/qnet.safetensors").exists());
+    std::thread::sleep(Duration::from_secs(2));
+    actor.terminate(Duration::from_secs(60));
+    let line = actor_summary(&actor).unwrap();
+    // The republished version 1 is not taken twice: versions only go up.
+    assert_eq!((line.versions.clone(), line.final_version), (vec![1, 2], 2), "{line:?}");
+}
+
+#[test]
+fn the_continuous_learner_keeps_within_its_samples_per_insert_and_publishes_every_k() {
+    let bench = Bench::new();
+    let _router = bench.router("router");
+    let _replay = bench.replay("replay");
+    let mut actor = bench.actor("cafeteria", 0, 20.0);
+    // 4 phases of 60 transitions, at most 1 transition replayed per stored step,
+    // weights every 2 phases.
+    let extra =
+        ["--mode", "continuous", "--samples-per-insert", "1", "--publish-every", "2"].map(String::from).to_vec();
+    let mut learner = bench.learner_with("learner", 4, false, extra);
+    assert!(learner.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", learner.log_tail(20));
+    std::thread::sleep(Duration::from_secs(2));
+    actor.terminate(Duration::from_secs(60));
+    let line = actor_summary(&actor).unwrap();
+    assert_eq!(line.versions, vec![2, 4], "{line:?}");
+    // Each publication happened with at least as many steps stored as transitions replayed.
+    let log = std::fs::read_to_string(bench.logs().join("learner.log")).unwrap();
+    let published: Vec<(u64, u64)> = log
+        .lines()
+        .filter(|l| l.contains("published weights"))
+        .map(|l| {
+            let field = |name: &str| -> u64 {
+                let at = l.find(&format!("{name}=")).unwrap() + name.len() + 1;
+                l[at..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+            };
+            (field("version"), field("fleet_steps"))
+        })
+        .collect();
+    // Transitions replayed per phase, from the learner's history table.
+    let out = std::fs::read_to_string(bench.logs().join("learner.out")).unwrap();
+    let transitions: Vec<u64> = out
+        .lines()
+        .filter_map(|l| {
+            let cols: Vec<&str> = l.split_whitespace().collect();
+            (cols.len() == 8 && cols[0].parse::<u64>().is_ok()).then(|| cols[1].parse().unwrap())
+        })
+        .collect();
+    println!("published (version, fleet steps): {published:?}; transitions per phase {transitions:?}");
+    assert_eq!(published.iter().map(|p| p.0).collect::<Vec<_>>(), vec![2, 4]);
+    assert_eq!(transitions.len(), 4);
+    for (version, steps) in published {
+        let replayed: u64 = transitions[..version as usize].iter().sum();
+        assert!(replayed <= steps, "version {version}: {replayed} transitions replayed on {steps} steps");
+    }
+}
+
+#[test]
+fn a_site_router_bridged_to_the_central_router_carries_the_steps_up() {
+    // broker-config/multi-site: the robots talk to their site's router, which
+    // connects to the central router where the replay service is.
+    let bins = Binaries::for_tests();
+    let dir = tempfile::tempdir().unwrap();
+    let logs = dir.path().join("logs");
+    let multi = Path::new(env!("CARGO_MANIFEST_DIR")).join("../broker-config/multi-site");
+    let (central, site) = (free_port(), free_port());
+    let at = |p: u16| format!("tcp/127.0.0.1:{p}");
+    let config = |f: &str| multi.join(f).display().to_string();
+    let s = |v: &str| v.to_string();
+    let _central = start(
+        &bins,
+        "hri-router",
+        "central",
+        &[s("--config"), config("central-router.json5"), s("--listen"), at(central)],
+        &logs,
+    )
+    .unwrap();
+    assert!(wait_for_port(&format!("127.0.0.1:{central}"), Duration::from_secs(20)));
+    let site_args = [s("--config"), config("site-router.json5"), s("--listen"), at(site), s("--connect"), at(central)];
+    let _site = start(&bins, "hri-router", "site", &site_args, &logs).unwrap();
+    assert!(wait_for_port(&format!("127.0.0.1:{site}"), Duration::from_secs(20)));
+    let central_cmd = Cmdlines { configs: multi.clone(), endpoint: at(central) };
+    let mut replay_args = central_cmd.replay(&dir.path().join("replay"));
+    replay_args[1] = config("central-client.json5");
+    let _replay = start(&bins, "hri-replay", "replay", &replay_args, &logs).unwrap();
+    let site_cmd = Cmdlines { configs: multi.clone(), endpoint: at(site) };
+    let spec = ActorSpec {
+        site: "cafeteria".into(),
+        robot: "r1".into(),
+        env: ActorEnv::Sim { scene: "cafeteria".into() },
+        frame_size: 100,
+        steps: 60,
+        steps_per_second: 20.0,
+        outbox: dir.path().join("outbox"),
+        seed: 1,
+    };
+    let mut actor_args = site_cmd.actor(&spec);
+    actor_args[2] = config("site-actor.json5");
+    let mut actor = start(&bins, "hri-actor", "actor", &actor_args, &logs).unwrap();
+    let status = actor.wait_timeout(Duration::from_secs(180)).unwrap();
+    assert!(status.success(), "{}", actor.log_tail(20));
+    let line = actor_summary(&actor).unwrap();
+    assert_eq!((line.steps, line.acknowledged, line.outbox_depth), (60, 60, 0));
+    let session = client(&configs(), &at(central)).unwrap();
+    let stats = replay_stats(&session, "main").unwrap();
+    assert_eq!(stats.total_stored(), 60);
 }

@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hri_broker::Endpoints;
 use hri_common::reward::{RewardMode, RewardTable};
-use hri_learner::live::LiveRun;
+use hri_learner::live::{LiveMode, LiveRun};
 use hri_learner::offline::{train_offline, OfflineRun};
 use hri_learner::TrainConfig;
 use std::path::PathBuf;
@@ -56,6 +56,16 @@ struct TrainLiveArgs {
     /// New steps across the fleet that make an episode (the paper: about 1000 a day).
     #[arg(long, default_value_t = 1000)]
     episode_steps: u64,
+    /// episodic (Algorithm 1: a learning phase per --episode-steps new steps) or
+    /// continuous (phases back to back within --samples-per-insert).
+    #[arg(long, default_value = "episodic")]
+    mode: String,
+    /// Continuous mode: transitions replayed per step stored, at most.
+    #[arg(long, default_value_t = 8.0)]
+    samples_per_insert: f64,
+    /// Continuous mode: publish weights every this many learning phases.
+    #[arg(long, default_value_t = 1)]
+    publish_every: u64,
     /// Frame side of the fleet's states (the actors' --frame-size).
     #[arg(long, default_value_t = 198)]
     frame_size: usize,
@@ -195,7 +205,19 @@ fn train_live(args: TrainLiveArgs) -> Result<()> {
         shard: args.shard,
         out: args.out,
         episodes: args.episodes,
-        episode_steps: args.episode_steps.max(1),
+        mode: match args.mode.as_str() {
+            "episodic" => LiveMode::Episodic { episode_steps: args.episode_steps.max(1) },
+            "continuous" => {
+                if !(args.samples_per_insert.is_finite() && args.samples_per_insert > 0.0) {
+                    bail!("--samples-per-insert must be > 0, got {}", args.samples_per_insert);
+                }
+                LiveMode::Continuous {
+                    samples_per_insert: args.samples_per_insert,
+                    publish_every: args.publish_every.max(1),
+                }
+            }
+            other => bail!("unknown --mode {other:?}: expected episodic or continuous"),
+        },
         config,
         resume: args.settings.resume,
         query_timeout: Duration::from_secs(args.query_timeout_s.max(1)),
