@@ -74,7 +74,7 @@ pub async fn run_replay(
         // Actors resume from the acknowledgements they get: announce them now.
         {
             let mut s = shared.lock().expect("replay lock");
-            s.to_ack = s.store.stats("").robots.iter().map(|r| (r.robot.clone(), r.outbox)).collect();
+            s.to_ack = s.store.outboxes().collect();
         }
 
         let steps = session.declare_subscriber(ALL_STEPS).await.map_err(zerr)?;
@@ -116,7 +116,8 @@ pub async fn run_replay(
                             continue;
                         }
                         s.log.sync()?;
-                        let keep = s.store.stats("").in_memory;
+                        // The log keeps what memory holds (FIFO): older segments go.
+                        let keep = s.store.in_memory();
                         s.log.compact(keep)?;
                         let to_ack = std::mem::take(&mut s.to_ack);
                         to_ack.into_iter().map(|(robot, outbox)| (robot.ack_key(), s.store.ack(&robot, outbox))).collect::<Vec<_>>()

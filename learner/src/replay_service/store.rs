@@ -89,6 +89,16 @@ impl ReplayStore {
         Ok(Accepted::New)
     }
 
+    /// Steps in memory now (cheap: no scan for sampleable ones).
+    pub fn in_memory(&self) -> u64 {
+        self.memory.len() as u64
+    }
+
+    /// Every outbox the store has steps from.
+    pub fn outboxes(&self) -> impl Iterator<Item = (RobotId, u64)> + '_ {
+        self.streams.iter().map(|s| (s.robot.clone(), s.outbox))
+    }
+
     /// A message was refused before it reached the store.
     pub fn note_refused(&mut self) {
         self.refused += 1;
