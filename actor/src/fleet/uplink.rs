@@ -59,7 +59,7 @@ pub async fn run_uplink(
                 }
             }
             _ = poll.tick() => {
-                let (acked, batch) = {
+                let batch = {
                     let o = outbox.lock().expect("outbox lock");
                     if o.depth() == 0 {
                         last_progress = Instant::now();
@@ -77,9 +77,8 @@ pub async fn run_uplink(
                     let room = (o.acked() + WINDOW).saturating_sub(next_to_send) as usize;
                     let seqs = o.pending_from(next_to_send, room);
                     let batch: Vec<(u64, Vec<u8>)> = seqs.into_iter().filter_map(|s| o.read(s).ok().flatten().map(|b| (s, b))).collect();
-                    (o.acked(), batch)
+                    batch
                 };
-                let _ = acked;
                 for (seq, bytes) in batch {
                     // Ok here does not mean delivered: only the acknowledgement does.
                     if let Err(e) = publisher.put(bytes).await {

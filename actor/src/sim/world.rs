@@ -61,11 +61,6 @@ pub struct World {
 }
 
 impl World {
-    /// Interaction steps begun so far.
-    pub fn steps(&self) -> u64 {
-        self.step_count
-    }
-
     pub fn new(config: SceneConfig, seed: u64) -> World {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(0x0077_6f72_6c64); // "world"

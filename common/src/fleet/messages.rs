@@ -124,13 +124,15 @@ impl StepMessage {
         }
     }
 
-    /// The step as the learner sees it (no label: the nets never see one).
-    pub fn to_step(&self) -> Step {
+    /// The step as the learner sees it (no label: the nets never see one),
+    /// taking the frames without a copy.
+    pub fn into_step(self) -> Step {
+        let action = Action::from_index(self.action as usize).unwrap_or(Action::Wait);
         Step {
             episode: self.episode,
             index: self.step,
-            state: self.state.clone().into_state(),
-            action: Action::from_index(self.action as usize).unwrap_or(Action::Wait),
+            state: self.state.into_state(),
+            action,
             events: Events::from_array(self.events),
             terminal: self.terminal,
             label: None,
@@ -377,7 +379,7 @@ mod tests {
         assert!(bytes.len() > 2 * 8 * 100 * 100 && bytes.len() < 2 * 8 * 100 * 100 + 200, "{}", bytes.len());
         let back = StepMessage::from_bytes(&bytes).unwrap();
         assert_eq!(back, m);
-        let step = back.to_step();
+        let step = back.into_step();
         assert_eq!((step.episode, step.index, step.action, step.label), (2, 5, Action::WaveHand, None));
         assert_eq!(step.state.gray[7], 200);
     }

@@ -61,7 +61,7 @@ pub async fn run_replay(
         for bytes in &records {
             match StepMessage::from_bytes(bytes) {
                 Ok(m) => {
-                    store.accept(&m)?;
+                    store.accept(m)?;
                     replayed += 1;
                 }
                 Err(e) => warn!(error = %e, "skipping an unreadable record of the replay log"),
@@ -94,10 +94,11 @@ pub async fn run_replay(
                     let mut s = shared.lock().expect("replay lock");
                     match StepMessage::from_bytes(&bytes) {
                         Ok(m) if RobotId::from_step_key(&from).as_ref() == Some(&m.robot) => {
-                            if s.store.accept(&m)? == Accepted::New {
+                            let outbox = (m.robot.clone(), m.outbox);
+                            if s.store.accept(m)? == Accepted::New {
                                 s.log.append(&bytes)?;
                             }
-                            s.to_ack.insert((m.robot.clone(), m.outbox));
+                            s.to_ack.insert(outbox);
                         }
                         Ok(m) => {
                             warn!(key = %from, robot = %m.robot, "refused a step put on another robot's key");

@@ -69,8 +69,8 @@ impl ReplayStore {
         id
     }
 
-    /// Offers a (validated) step.
-    pub fn accept(&mut self, m: &StepMessage) -> Result<Accepted> {
+    /// Offers a (validated) step; its frames move into memory, uncopied.
+    pub fn accept(&mut self, m: StepMessage) -> Result<Accepted> {
         let id = self.stream_of(&m.robot, m.outbox);
         let key = StepKey { stream: id, episode: m.episode, index: m.step };
         let stream = &mut self.streams[id as usize];
@@ -82,10 +82,11 @@ impl ReplayStore {
             }
             return Ok(Accepted::Duplicate);
         }
-        self.memory.insert_from(id, m.to_step())?;
+        let seq = m.seq;
+        self.memory.insert_from(id, m.into_step())?;
         let stream = &mut self.streams[id as usize];
         stream.stored += 1;
-        mark_received(stream, m.seq);
+        mark_received(stream, seq);
         Ok(Accepted::New)
     }
 
@@ -203,20 +204,20 @@ mod tests {
     fn duplicates_are_counted_and_acks_cover_only_contiguous_steps() {
         let r = RobotId::new("site", "r1").unwrap();
         let mut store = ReplayStore::new(100);
-        assert_eq!(store.accept(&message(&r, 7, 0, 0, 0, false)).unwrap(), Accepted::New);
-        assert_eq!(store.accept(&message(&r, 7, 2, 0, 2, true)).unwrap(), Accepted::New);
+        assert_eq!(store.accept(message(&r, 7, 0, 0, 0, false)).unwrap(), Accepted::New);
+        assert_eq!(store.accept(message(&r, 7, 2, 0, 2, true)).unwrap(), Accepted::New);
         assert_eq!(store.ack(&r, 7).next_expected, 1, "seq 1 is missing");
-        assert_eq!(store.accept(&message(&r, 7, 0, 0, 0, false)).unwrap(), Accepted::Duplicate);
-        assert_eq!(store.accept(&message(&r, 7, 1, 0, 1, false)).unwrap(), Accepted::New);
+        assert_eq!(store.accept(message(&r, 7, 0, 0, 0, false)).unwrap(), Accepted::Duplicate);
+        assert_eq!(store.accept(message(&r, 7, 1, 0, 1, false)).unwrap(), Accepted::New);
         assert_eq!(store.ack(&r, 7).next_expected, 3);
-        assert_eq!(store.accept(&message(&r, 7, 2, 0, 2, true)).unwrap(), Accepted::Duplicate);
+        assert_eq!(store.accept(message(&r, 7, 2, 0, 2, true)).unwrap(), Accepted::Duplicate);
         let stats = store.stats("main");
         assert_eq!(
             (stats.in_memory, stats.sampleable, stats.robots[0].stored, stats.robots[0].duplicates),
             (3, 3, 3, 2)
         );
         // A fresh outbox of the same robot is another stream: its episode 0 does not collide.
-        assert_eq!(store.accept(&message(&r, 8, 0, 0, 0, false)).unwrap(), Accepted::New);
+        assert_eq!(store.accept(message(&r, 8, 0, 0, 0, false)).unwrap(), Accepted::New);
         assert_eq!((store.ack(&r, 8).next_expected, store.ack(&r, 7).next_expected), (1, 3));
     }
 
@@ -226,7 +227,7 @@ mod tests {
         let mut store = ReplayStore::new(100);
         for (robot, outbox) in [(&a, 1), (&b, 2)] {
             for i in 0..3u32 {
-                store.accept(&message(robot, outbox, i as u64, 0, i, false)).unwrap();
+                store.accept(message(robot, outbox, i as u64, 0, i, false)).unwrap();
             }
         }
         // Step 2 of each has no successor yet: 2 sampleable per robot.
