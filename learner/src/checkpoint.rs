@@ -67,9 +67,18 @@ fn bad(path: &Path, reason: impl Into<String>) -> LearnerError {
     LearnerError::Checkpoint { path: path.to_path_buf(), reason: reason.into() }
 }
 
+fn episode_name(episode: u64) -> String {
+    format!("episode-{episode:04}")
+}
+
+/// The folder of the checkpoint written after `episode` episodes (every one is kept).
+pub fn episode_dir(out: &Path, episode: u64) -> PathBuf {
+    out.join(CHECKPOINTS_DIR).join(episode_name(episode))
+}
+
 /// Writes `ckpt` under `out` as `checkpoints/episode-NNNN` and points `latest` at it.
 pub fn save_checkpoint(out: &Path, ckpt: &Checkpoint) -> Result<PathBuf> {
-    let name = format!("episode-{:04}", ckpt.progress.episodes_done);
+    let name = episode_name(ckpt.progress.episodes_done);
     let root = out.join(CHECKPOINTS_DIR);
     std::fs::create_dir_all(&root).map_err(io(&root))?;
     let tmp = root.join(format!("{name}.partial"));

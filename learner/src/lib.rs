@@ -7,7 +7,6 @@
 //! - [`trainer`]: Algorithm 1's learning phase, written once over any backend;
 //! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
 //! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder;
-//! - [`evaluation`]: the paper's metrics (issue 5, in progress);
 //! - [`live`]: the fleet's learner, episodic mode, over the replay service;
 //! - [`replay_service`]: the fleet's replay service (store, durable log, Zenoh front).
 //!
@@ -18,7 +17,6 @@ pub mod bellman;
 pub mod checkpoint;
 pub mod config;
 pub mod error;
-pub mod evaluation;
 pub mod live;
 pub mod offline;
 pub mod replay_memory;

@@ -1,0 +1,61 @@
+//! `hri-report`: runs the paper's evaluation protocol and writes the report folder.
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use hri_evaluation::protocol::Profile;
+use hri_evaluation::report::{run_report, ReportRun};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Train Qnet_im, Qnet_d and the reward-study models on the same data,
+/// evaluate them and a random policy on a labelled test set and live in the
+/// simulator, and write REPORT.md, results.json and PNG figures.
+#[derive(Parser, Debug)]
+#[command(name = "hri-report", version)]
+struct Cli {
+    /// `quick` (minutes, small frames), `paper` (198x198, the paper's schedule), or a profile TOML file.
+    #[arg(long, default_value = "quick")]
+    profile: String,
+    /// The report folder; running again with the same folder resumes training from its checkpoints.
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// Training seeds, replacing the profile's (e.g. `--seeds 1,2,3`).
+    #[arg(long, value_delimiter = ',')]
+    seeds: Vec<u64>,
+    /// Train on these dataset folders instead of recording in the simulator (repeatable).
+    #[arg(long = "train-data")]
+    train_data: Vec<PathBuf>,
+    /// Test on these labelled dataset folders (`hri-actor test-set`) instead of the simulated test set (repeatable).
+    #[arg(long = "test-data")]
+    test_data: Vec<PathBuf>,
+    /// Print the profile's settings as TOML and exit.
+    #[arg(long)]
+    print_profile: bool,
+}
+
+fn main() -> ExitCode {
+    hri_common::telemetry::init_tracing();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let mut profile = Profile::load(&cli.profile)?;
+    if !cli.seeds.is_empty() {
+        profile.seeds = cli.seeds;
+        profile.validate()?;
+    }
+    if cli.print_profile {
+        print!("{}", profile.to_toml());
+        return Ok(());
+    }
+    let run = ReportRun { profile, out: cli.out.clone(), train_data: cli.train_data, test_data: cli.test_data };
+    let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
+    println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());
+    Ok(())
+}

@@ -1,0 +1,27 @@
+//! hri-evaluation: the paper's evaluation (section 5 and 6.3), reproduced on
+//! the simulated public place, and the report command that runs it.
+//!
+//! - [`confusion`]: the decision metrics of Tables 2-3 (F1, TPR, TNR, FPR, FNR, accuracy);
+//! - [`nets`]: trained nets loaded from a checkpoint, run in batches;
+//! - [`test_set`]: Table 1 (Pnet accuracy) and the greedy decisions of Tables 2-3;
+//! - [`live`]: a policy acting in the simulator, scored as Figure 5 counts reward;
+//! - [`data`]: the recorded data the models train on and the labelled test set;
+//! - [`protocol`]: which models are trained (Qnet_im, Qnet_d, the reward-table
+//!   study, the penalty sweep) and the `quick` / `paper` profiles;
+//! - [`report`]: runs the protocol and writes `REPORT.md`, `results.json` and the figures;
+//! - [`plot`]: the bar and line charts of the report, drawn as PNGs without a font or plotting crate.
+//!
+//! The binary `hri-report` (in `src/bin`) parses arguments and calls [`report::run_report`].
+
+pub mod confusion;
+pub mod data;
+pub mod error;
+pub mod live;
+pub mod nets;
+pub mod plot;
+pub mod protocol;
+pub mod report;
+pub mod test_set;
+
+pub use confusion::{Confusion, OneVsRest};
+pub use error::{EvalError, Result};

@@ -1,0 +1,471 @@
+//! REPORT.md: the paper's tables with our numbers and the paper's side by
+//! side, the settings, seeds and durations, and the figures.
+//!
+//! Every cell is `ours (paper)`; with several seeds ours is `mean ± sd`.
+//! "Overall" is the macro average over the four actions, each counting the
+//! same; the paper does not say how it averaged.
+
+use super::figures::Figures;
+use super::paper_values as paper;
+use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
+use crate::live::LiveTally;
+use crate::protocol::Study;
+use hri_common::{Action, NUM_ACTIONS};
+use std::fmt::Write;
+
+fn num(m: Option<MeanSd>, digits: usize) -> String {
+    match m {
+        None => "-".into(),
+        Some(MeanSd { mean, sd: Some(sd), .. }) => format!("{mean:.digits$} ± {sd:.digits$}"),
+        Some(MeanSd { mean, .. }) => format!("{mean:.digits$}"),
+    }
+}
+
+fn pct(m: Option<MeanSd>) -> String {
+    num(m.map(|m| MeanSd { mean: 100.0 * m.mean, sd: m.sd.map(|s| 100.0 * s), n: m.n }), 1)
+}
+
+fn duration(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match s {
+        0..=59 => format!("{s} s"),
+        60..=3599 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
+    }
+}
+
+fn shares(v: [f64; NUM_ACTIONS]) -> String {
+    Action::ALL
+        .iter()
+        .map(|a| format!("{} {:.0}%", a.short_name(), 100.0 * v[a.index()]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The share of each action, averaged over seeds.
+fn mean_shares(values: Vec<[f64; NUM_ACTIONS]>) -> [f64; NUM_ACTIONS] {
+    std::array::from_fn(|i| mean_sd(values.iter().map(|v| Some(v[i]))).map_or(0.0, |m| m.mean))
+}
+
+struct Columns<'a> {
+    r: &'a ReportResults,
+}
+
+impl Columns<'_> {
+    /// A decision metric of a Table 2 column ("random" is the random policy).
+    fn decision(
+        &self,
+        model: &str,
+        mode: &str,
+        f: impl Fn(&super::results::DecisionResult) -> Option<f64>,
+    ) -> Option<MeanSd> {
+        if model == "random" {
+            self.r.random_over_seeds(|x| f(&x.decisions))
+        } else {
+            self.r.over_seeds(model, |m| m.decision(mode).and_then(&f))
+        }
+    }
+
+    fn live(&self, model: &str, f: impl Fn(&LiveTally) -> Option<f64>) -> Option<MeanSd> {
+        if model == "random" {
+            self.r.random_over_seeds(|x| f(&LiveTally::sum(&x.live)))
+        } else {
+            self.r.over_seeds(model, |m| f(&m.live_total()))
+        }
+    }
+
+    fn label(&self, model: &str) -> String {
+        self.r.spec(model).map_or_else(|| model.to_string(), |s| s.label.clone())
+    }
+}
+
+/// The whole REPORT.md.
+pub fn render(r: &ReportResults, figures: &Figures) -> String {
+    let c = Columns { r };
+    let p = &r.profile;
+    let mut md = String::new();
+    let seeds: Vec<String> = r.seeds.iter().map(|s| s.seed.to_string()).collect();
+    let live_steps = p.live_steps_per_scene * r.live_scenes.len();
+    let _ = writeln!(md, "# The paper's evaluation, reproduced on the simulated public place\n");
+    let _ = writeln!(
+        md,
+        "Profile `{}`: {}x{} frames, {} episodes of {} x {} transition updates per model, training seeds {}, data seed {}, backend `{}`. \
+         Took {} (data {}, training {}, evaluation {}).\n",
+        p.name,
+        p.frame_size,
+        p.frame_size,
+        p.episodes,
+        p.replays_per_episode,
+        p.minibuffer_size,
+        seeds.join(", "),
+        p.data_seed,
+        r.backend,
+        duration(r.durations.total),
+        duration(r.durations.data),
+        duration(r.durations.training),
+        duration(r.durations.evaluation),
+    );
+    if p.name == "quick" {
+        let _ = writeln!(
+            md,
+            "> The `quick` profile exercises every table and plot in minutes. Its models see {} transition updates each \
+             (the paper's: 280,000), so its numbers say little about what the method learns; see `docs/` for the `paper` profile.\n",
+            p.episodes as usize * p.replays_per_episode * p.minibuffer_size
+        );
+    }
+    let _ = writeln!(md, "Every cell is `ours (paper)`; with several seeds ours is the mean ± one standard deviation over training seeds. \
+        \"Overall\" is the macro average over the four actions (each action counts the same); the paper does not say how it averaged.\n");
+
+    // What it shows, computed from the numbers below.
+    let _ = writeln!(md, "## What it shows\n");
+    let f1 = |m: &str| c.decision(m, if m == "random" { "random" } else { "G-D" }, |d| d.overall.f1);
+    let reward = |m: &str| c.live(m, |t| Some(t.total_reward));
+    let (im, d, rand) = (f1("qnet_im"), f1("qnet_d"), f1("random"));
+    let diff = |a: Option<MeanSd>, b: Option<MeanSd>, digits: usize| match (a, b) {
+        (Some(a), Some(b)) => format!("{:+.digits$}", a.mean - b.mean),
+        _ => "-".into(),
+    };
+    let _ = writeln!(
+        md,
+        "- Test-set overall F1 (G-D): Qnet_im {}, Qnet_d {}, random {}. Qnet_im − Qnet_d = {}, Qnet_im − random = {}. \
+         The paper: 0.968, 0.949, 0.238.",
+        num(im, 3),
+        num(d, 3),
+        num(rand, 3),
+        diff(im, d, 3),
+        diff(im, rand, 3)
+    );
+    let (lim, ld, lr) = (reward("qnet_im"), reward("qnet_d"), reward("random"));
+    let _ = writeln!(
+        md,
+        "- Live reward over {live_steps} steps ({} steps in each of {}): Qnet_im {}, Qnet_d {}, random {}. \
+         Qnet_im − random = {}, Qnet_im − Qnet_d = {}. The paper, over 600 steps: Qnet 66, random 17.",
+        p.live_steps_per_scene,
+        r.live_scenes.join(", "),
+        num(lim, 1),
+        num(ld, 1),
+        num(lr, 1),
+        diff(lim, lr, 1),
+        diff(lim, ld, 1)
+    );
+    let ratio = |m: &str| c.live(m, |t| t.handshake_ratio());
+    let _ = writeln!(
+        md,
+        "- Handshake ratio (live; `-`: no handshake attempted): Qnet_im {}, Qnet_d {}, random {}. The paper: 0.514, 0.481, 0.170.",
+        num(ratio("qnet_im"), 3),
+        num(ratio("qnet_d"), 3),
+        num(ratio("random"), 3)
+    );
+    let pnet_all = r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.all));
+    let majority = r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.majority_all));
+    let _ = writeln!(
+        md,
+        "- Pnet predicts all three events right on {}% of the test set, against {}% for always guessing the most common outcome. The paper: 88.9%.",
+        pct(pnet_all),
+        pct(majority)
+    );
+    let wait = |m: &str| r.over_seeds(m, |x| x.decision("G-D").map(|d| d.chosen_shares[0]));
+    let _ = writeln!(
+        md,
+        "- Wait-hacking (paper 6.3.2): the share of W among the greedy test-set actions is {}% with penalty 1, {}% with 0.1 (Qnet_im) and {}% with 0.",
+        pct(wait("penalty-1")),
+        pct(wait("qnet_im")),
+        pct(wait("penalty-0"))
+    );
+    // The penalty only acts where Pnet got all three events wrong (#C = 0): say how often that was.
+    let c0_live = c.live("qnet_im", |t| Some(t.by_correct[0] as f64 / t.steps.max(1) as f64));
+    let c0_train = r.over_seeds("qnet_im", |m| {
+        let h = m.history.last()?;
+        let n: u64 = h.reward_histogram.iter().map(|x| x.count).sum();
+        let zero: u64 = h.reward_histogram.iter().filter(|x| (x.reward + 0.1).abs() < 1e-6).map(|x| x.count).sum();
+        (n > 0).then(|| zero as f64 / n as f64)
+    });
+    let _ = writeln!(
+        md,
+        "- #C = 0 (all three events mispredicted, the only case the penalty sweep changes): {}% of Qnet_im's live steps, \
+         {}% of the transitions Qnet_im replayed in its last episode.",
+        pct(c0_live),
+        pct(c0_train)
+    );
+    md.push('\n');
+
+    settings(&mut md, r);
+    table1(&mut md, r);
+    table2(&mut md, &c);
+    table3(&mut md, &c);
+    figure5(&mut md, &c);
+    study(&mut md, &c, Study::RewardTable, "Figure 11a: the reward tables");
+    study(&mut md, &c, Study::Penalty, "Figure 11b: the penalty sweep");
+    training(&mut md, r);
+
+    let _ = writeln!(md, "## Figures\n");
+    for f in &figures.plots {
+        let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
+    }
+    let _ = writeln!(md, "### Decisions of Qnet_im on the test set (Figs. 6-10)\n");
+    let _ = writeln!(md, "Right decisions, one per action where there is one (the paper's Figs. 6-9):\n");
+    for f in &figures.correct {
+        let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
+    }
+    let _ = writeln!(md, "Wrong decisions (the paper's Fig. 10):\n");
+    for f in &figures.incorrect {
+        let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
+    }
+    md
+}
+
+fn settings(md: &mut String, r: &ReportResults) {
+    let p = &r.profile;
+    let _ = writeln!(md, "## Settings\n");
+    let _ = writeln!(md, "| setting | here | paper |\n| --- | --- | --- |");
+    let rows = [
+        ("frame size", format!("{}", p.frame_size), "198"),
+        ("training steps", format!("{}", r.train_data.iter().map(|s| s.steps).sum::<usize>()), "13,938"),
+        ("test steps", format!("{}", r.test_data.iter().map(|s| s.steps).sum::<usize>()), "560"),
+        (
+            "live steps per policy",
+            format!("{} per scene, {} scenes", p.live_steps_per_scene, r.live_scenes.len()),
+            "600",
+        ),
+        ("episodes M", format!("{}", p.episodes), "14"),
+        ("minibuffers per episode n", format!("{}", p.replays_per_episode), "10"),
+        ("minibuffer size |B|", format!("{}", p.minibuffer_size), "2000"),
+        ("minibatch |m|", "25".into(), "25"),
+        ("Pnet SGD learning rate", format!("{}", p.pnet_lr), "0.00025"),
+        ("Qnet RMSprop learning rate", format!("{}", p.qnet_lr), "0.00025"),
+        ("discount γ", "0.9".into(), "0.9"),
+        ("training seeds", r.seeds.iter().map(|s| s.seed.to_string()).collect::<Vec<_>>().join(", "), "-"),
+        ("data seed", format!("{}", p.data_seed), "-"),
+    ];
+    for (k, ours, theirs) in rows {
+        let _ = writeln!(md, "| {k} | {ours} | {theirs} |");
+    }
+    let _ = writeln!(
+        md,
+        "\nTraining data: random-policy steps recorded in each scene, the same for every model (the paper's came from an \
+         epsilon-greedy robot whose epsilon fell from 1 to about 0.55). Test set: random-policy steps with the evaluator's label, other arrivals. \
+         Live runs: the same arrivals for every policy; each step is scored with the neutral table by the final Pnet of Qnet_im at the same seed.\n"
+    );
+    let _ = writeln!(md, "| data | steps | actions | events after a step (handshake, eye contact, smile) | evaluator labels |\n| --- | --- | --- | --- | --- |");
+    for (kind, sources) in [("train", &r.train_data), ("test", &r.test_data)] {
+        for s in sources {
+            let ev = format!(
+                "{:.0}%, {:.0}%, {:.0}%",
+                100.0 * s.event_rates[0],
+                100.0 * s.event_rates[1],
+                100.0 * s.event_rates[2]
+            );
+            let labels = s.label_shares.map_or("-".into(), shares);
+            let _ =
+                writeln!(md, "| {kind}: {} | {} | {} | {ev} | {labels} |", s.source, s.steps, shares(s.action_shares));
+        }
+    }
+    md.push('\n');
+}
+
+fn table1(md: &mut String, r: &ReportResults) {
+    let _ = writeln!(md, "## Table 1: Pnet accuracy on the test set (%)\n");
+    let _ = writeln!(
+        md,
+        "Pnet of Qnet_im after the last episode, predicting e(t+1) from s(t) and the test set's random a(t).\n"
+    );
+    let _ = writeln!(md, "| events | ours (paper) | always the most common outcome |\n| --- | --- | --- |");
+    let get = |i: usize, majority: bool| {
+        r.over_seeds("qnet_im", |m| {
+            m.pnet_test.as_ref().map(|a| match (i, majority) {
+                (0, false) => a.all,
+                (0, true) => a.majority_all,
+                (j, false) => a.per_event[j - 1],
+                (j, true) => a.majority_per_event[j - 1],
+            })
+        })
+    };
+    for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
+        let _ =
+            writeln!(md, "| {name} | {} ({}) | {} |", pct(get(i, false)), paper::PNET_ACCURACY[i], pct(get(i, true)));
+    }
+    md.push('\n');
+}
+
+fn table2(md: &mut String, c: &Columns) {
+    let _ = writeln!(md, "## Table 2: F1 of the greedy action against the evaluator label\n");
+    let header: Vec<String> = paper::F1_COLUMNS
+        .iter()
+        .map(|(m, mode)| if *m == "random" { "random".to_string() } else { format!("{} {mode}", c.label(m)) })
+        .collect();
+    let _ = writeln!(md, "| | {} |\n|{}", header.join(" | "), " --- |".repeat(header.len() + 1));
+    for (row, name) in ["overall", "W", "LTH", "H", "HS"].iter().enumerate() {
+        let cells: Vec<String> = paper::F1_COLUMNS
+            .iter()
+            .enumerate()
+            .map(|(k, (m, mode))| {
+                let v = c.decision(m, mode, |d| if row == 0 { d.overall.f1 } else { d.per_action[row - 1].f1 });
+                format!("{} ({:.3})", num(v, 3), paper::F1[row][k])
+            })
+            .collect();
+        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+    }
+    let ratio: Vec<String> = paper::F1_COLUMNS
+        .iter()
+        .map(|(m, mode)| match (paper::HANDSHAKE_RATIO.iter().find(|(n, _)| n == m), *mode) {
+            (Some((_, theirs)), "G-D" | "random") => {
+                format!("{} ({theirs:.3})", num(c.live(m, |t| t.handshake_ratio()), 3))
+            }
+            _ => "-".into(),
+        })
+        .collect();
+    let _ = writeln!(md, "| handshake ratio (live) | {} |", ratio.join(" | "));
+    let weighted: Vec<String> =
+        paper::F1_COLUMNS.iter().map(|(m, mode)| num(c.decision(m, mode, |d| d.weighted_f1), 3)).collect();
+    let _ = writeln!(md, "| overall, support-weighted (no paper value) | {} |\n", weighted.join(" | "));
+}
+
+fn table3(md: &mut String, c: &Columns) {
+    let _ = writeln!(md, "## Table 3: one-vs-rest rates of the fused (G-D) decisions (%)\n");
+    let _ = writeln!(
+        md,
+        "| | Qnet_d TPR | TNR | FPR | FNR | Acc | Qnet_im TPR | TNR | FPR | FNR | Acc |\n|{}",
+        " --- |".repeat(11)
+    );
+    for (row, name) in ["overall", "W", "LTH", "H", "HS"].iter().enumerate() {
+        let mut cells = Vec::new();
+        for (model, theirs) in [("qnet_d", &paper::CONFUSION_QNET_D), ("qnet_im", &paper::CONFUSION_QNET_IM)] {
+            for k in 0..5 {
+                let v = c.decision(model, "G-D", |d| {
+                    let m = if row == 0 { d.overall } else { d.per_action[row - 1] };
+                    [m.tpr, m.tnr, m.fpr, m.fnr, m.accuracy][k]
+                });
+                cells.push(format!("{} ({})", pct(v), theirs[row][k]));
+            }
+        }
+        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+    }
+    md.push('\n');
+}
+
+fn figure5(md: &mut String, c: &Columns) {
+    let r = c.r;
+    let _ = writeln!(md, "## Figure 5: reward over the live steps\n");
+    let _ = writeln!(md, "Greedy (fused) policies and the random policy, {} steps in each scene; reward by the neutral table as the paper counts it. \
+        The paper's totals are over {} steps.\n", r.profile.live_steps_per_scene, paper::LIVE_STEPS);
+    let scenes = &r.live_scenes;
+    let _ = writeln!(
+        md,
+        "| policy | {} | total (paper) | handshakes (successful / attempted) | actions | steps by #C = 0 / 1 / 2 / 3 |\n|{}",
+        scenes.join(" | "),
+        " --- |".repeat(scenes.len() + 5)
+    );
+    for m in ["qnet_im", "qnet_d", "random"] {
+        let per_scene: Vec<String> = (0..scenes.len())
+            .map(|k| {
+                let v = if m == "random" {
+                    r.random_over_seeds(|x| x.live.get(k).map(|t| t.total_reward))
+                } else {
+                    r.over_seeds(m, |x| x.live.get(k).map(|t| t.total_reward))
+                };
+                num(v, 1)
+            })
+            .collect();
+        let theirs = paper::LIVE_REWARD.iter().find(|(n, _)| *n == m).map_or("-".into(), |(_, v)| format!("{v}"));
+        let totals: Vec<LiveTally> = if m == "random" {
+            r.seeds.iter().map(|s| LiveTally::sum(&s.random.live)).collect()
+        } else {
+            r.seeds.iter().filter_map(|s| s.model(m)).map(ModelResult::live_total).collect()
+        };
+        let hs: Vec<String> =
+            totals.iter().map(|t| format!("{} / {}", t.handshakes_successful, t.handshakes_attempted)).collect();
+        let acts = mean_shares(totals.iter().map(|t| t.action_shares()).collect());
+        let by_c: Vec<String> = totals.iter().map(|t| t.by_correct.map(|k| k.to_string()).join(" / ")).collect();
+        let label = if m == "random" { "random".to_string() } else { c.label(m) };
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {} ({theirs}) | {} | {} | {} |",
+            per_scene.join(" | "),
+            num(c.live(m, |t| Some(t.total_reward)), 1),
+            hs.join("; "),
+            shares(acts),
+            by_c.join("; ")
+        );
+    }
+    md.push('\n');
+}
+
+fn study(md: &mut String, c: &Columns, study: Study, title: &str) {
+    let r = c.r;
+    let _ = writeln!(md, "## {title}\n");
+    let _ = writeln!(
+        md,
+        "Each model's greedy fused action on the test set: F1, and how often it chooses each action (wait-hacking is a large W share); \
+         live: total reward (neutral table, the reference Pnet) and the executed actions.\n"
+    );
+    let _ = writeln!(md, "| model | reward table (#C = 0, 1, 2, 3) | overall F1 | F1 W / LTH / H / HS | test-set choices | live reward | live actions |\n|{}", " --- |".repeat(7));
+    let mut members: Vec<_> = r.models.iter().filter(|m| m.studies.contains(&study)).collect();
+    if study == Study::Penalty {
+        members.sort_by(|a, b| a.penalty.unwrap_or(0.0).total_cmp(&b.penalty.unwrap_or(0.0)));
+    }
+    for m in members {
+        let table = match m.reward {
+            hri_common::reward::RewardMode::Intrinsic { table } => {
+                table.by_correct.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")
+            }
+            hri_common::reward::RewardMode::Direct => "direct".into(),
+        };
+        let per_action: Vec<String> =
+            (0..NUM_ACTIONS).map(|i| num(c.decision(&m.name, "G-D", |d| d.per_action[i].f1), 2)).collect();
+        let chosen = mean_shares(
+            r.seeds
+                .iter()
+                .filter_map(|s| s.model(&m.name))
+                .filter_map(|x| x.decision("G-D"))
+                .map(|d| d.chosen_shares)
+                .collect(),
+        );
+        let live = mean_shares(
+            r.seeds.iter().filter_map(|s| s.model(&m.name)).map(|x| x.live_total().action_shares()).collect(),
+        );
+        let name = if m.name == "qnet_im" { "neutral (Qnet_im)".to_string() } else { m.label.clone() };
+        let _ = writeln!(
+            md,
+            "| {name} | {table} | {} | {} | {} | {} | {} |",
+            num(c.decision(&m.name, "G-D", |d| d.overall.f1), 3),
+            per_action.join(" / "),
+            shares(chosen),
+            num(c.live(&m.name, |t| Some(t.total_reward)), 1),
+            shares(live)
+        );
+    }
+    md.push('\n');
+}
+
+fn training(md: &mut String, r: &ReportResults) {
+    let _ = writeln!(md, "## Training\n");
+    let _ = writeln!(md, "| model | seed | episodes | transition updates | trained in this run | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(6));
+    for s in &r.seeds {
+        for m in &s.models {
+            let last = m.history.last();
+            let transitions: u64 = m.history.iter().map(|h| h.transitions).sum();
+            let summary = last.map_or("-".into(), |h| {
+                format!(
+                    "{}, {:.3}, {:.3} / {:.3}",
+                    h.pnet_accuracy_all.map_or("-".into(), |a| format!("{:.1}%", 100.0 * a)),
+                    h.mean_reward,
+                    h.mean_max_q[0],
+                    h.mean_max_q[1]
+                )
+            });
+            let trained =
+                if m.train_seconds > 0.0 { duration(m.train_seconds) } else { "no (checkpoints complete)".into() };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                m.model,
+                s.seed,
+                m.history.len(),
+                transitions,
+                trained,
+                summary
+            );
+        }
+    }
+    md.push('\n');
+}

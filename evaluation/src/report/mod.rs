@@ -1,0 +1,309 @@
+//! The report command: runs the protocol end to end and writes a folder.
+//!
+//! ```text
+//! OUT/
+//! ├── REPORT.md         the tables, the paper's values beside ours, settings, seeds, durations
+//! ├── results.json      every number the report shows ([`results::ReportResults`])
+//! ├── profile.toml      the settings it ran with
+//! ├── figures/          PNG plots, and decisions/ with contact sheets of right and wrong decisions
+//! └── models/<model>/seed-<s>/   each model's checkpoints (one per episode)
+//! ```
+//!
+//! Training resumes: a model whose checkpoints already hold every episode is
+//! not trained again, and a model stopped mid-way continues from its last
+//! episode, so a long `paper` run can span several sessions. Evaluation is
+//! always redone from the checkpoints.
+
+pub mod figures;
+pub mod markdown;
+pub mod paper_values;
+pub mod results;
+
+use crate::data::{self, scene_seed, Purpose, SceneSteps};
+use crate::error::{io, EvalError, Result};
+use crate::live::{live_evaluation, LiveTally};
+use crate::nets::{load_pnet, load_qnet};
+use crate::protocol::{models, ModelSpec, Profile};
+use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions};
+use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
+use hri_actor::sim::SceneConfig;
+use hri_common::model::greedy::GreedyMode;
+use hri_common::model::Pnet;
+use hri_common::reward::{RewardMode, RewardTable};
+use hri_common::{Action, Step};
+use hri_learner::backend::LearnerBackend;
+use hri_learner::checkpoint::{episode_dir, latest_dir, PNET_FILE, QNET_FILE};
+use hri_learner::offline::{save_progress, start_trainer};
+use hri_learner::replay_memory::{InMemoryReplay, ReplayMemory};
+use results::{DecisionResult, Durations, ModelResult, RandomResult, ReportResults, SeedResult, SourceSummary};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tracing::{info, info_span};
+
+/// What to run, and where the report goes.
+#[derive(Debug, Clone)]
+pub struct ReportRun {
+    pub profile: Profile,
+    pub out: PathBuf,
+    /// Dataset folders to train on instead of the simulated recording.
+    pub train_data: Vec<PathBuf>,
+    /// Labelled dataset folders to test on instead of the simulated test set.
+    pub test_data: Vec<PathBuf>,
+}
+
+/// Counts the report's stages so that progress lines say how far it is.
+struct Progress {
+    done: usize,
+    of: usize,
+    started: Instant,
+}
+
+impl Progress {
+    fn stage(&mut self, what: &str) {
+        self.done += 1;
+        info!(
+            stage = format!("{}/{}", self.done, self.of),
+            elapsed_s = format!("{:.0}", self.started.elapsed().as_secs_f64()),
+            "{what}"
+        );
+    }
+}
+
+/// The folder of `model`'s checkpoints at `seed`.
+pub fn model_dir(out: &Path, model: &str, seed: u64) -> PathBuf {
+    out.join("models").join(model).join(format!("seed-{seed}"))
+}
+
+/// Runs the whole protocol and writes the report folder; returns what it measured.
+pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
+    let started = Instant::now();
+    let profile = &run.profile;
+    profile.validate()?;
+    let span = info_span!("report", profile = %profile.name);
+    let _enter = span.enter();
+    std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
+    let profile_path = run.out.join("profile.toml");
+    std::fs::write(&profile_path, profile.to_toml()).map_err(io(&profile_path))?;
+    let specs = models();
+    let mut progress = Progress { done: 0, of: 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1, started };
+
+    // The data every model trains and is tested on.
+    progress.stage("recording the training data and the test set");
+    let t = Instant::now();
+    let train = if run.train_data.is_empty() {
+        data::simulate(profile.frame_size, profile.train_steps_per_scene, profile.data_seed, Purpose::Train)?
+    } else {
+        data::read_datasets(&run.train_data, profile.frame_size)?
+    };
+    let test = if run.test_data.is_empty() {
+        data::simulate(profile.frame_size, profile.test_steps_per_scene, profile.data_seed, Purpose::Test)?
+    } else {
+        data::read_datasets(&run.test_data, profile.frame_size)?
+    };
+    let train_summary: Vec<SourceSummary> = train.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
+    let test_summary: Vec<SourceSummary> = test.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
+    let test_steps: Vec<Step> = test.into_iter().flat_map(|s| s.steps).collect();
+    let test_labels = labels(&test_steps)?;
+    let memory = replay_of(train)?;
+    let scenes = data::preset_scenes()?;
+    let data_seconds = t.elapsed().as_secs_f64();
+    info!(train = memory.len(), sampleable = memory.sampleable(), test = test_steps.len(), "data ready");
+
+    // Training: every model at every seed, resuming what earlier runs left.
+    let t = Instant::now();
+    let mut train_seconds = std::collections::HashMap::new();
+    let mut backend = String::new();
+    for &seed in &profile.seeds {
+        for spec in &specs {
+            progress.stage(&format!("training {} (seed {seed})", spec.name));
+            let (secs, name) = train_model(run, spec, seed, &memory)?;
+            train_seconds.insert((spec.name.clone(), seed), secs);
+            backend = name;
+        }
+    }
+    let training = t.elapsed().as_secs_f64();
+
+    // Evaluation, from the checkpoints.
+    let t = Instant::now();
+    let mut seeds = Vec::new();
+    for &seed in &profile.seeds {
+        let ctx = EvalContext { run, seed, scenes: &scenes, test: &test_steps, labels: &test_labels };
+        let reference = load_pnet(&final_file(&model_dir(&run.out, "qnet_im", seed), PNET_FILE)?)?;
+        let mut results = Vec::new();
+        for spec in &specs {
+            progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
+            let mut r = ctx.evaluate_model(spec, &reference)?;
+            r.train_seconds = train_seconds.get(&(spec.name.clone(), seed)).copied().unwrap_or(0.0);
+            results.push(r);
+        }
+        progress.stage(&format!("evaluating the random policy (seed {seed})"));
+        let random = ctx.evaluate_random(&reference)?;
+        seeds.push(SeedResult { seed, models: results, random });
+    }
+    let evaluation = t.elapsed().as_secs_f64();
+
+    let mut results = ReportResults {
+        profile: profile.clone(),
+        models: specs,
+        backend,
+        train_data: train_summary,
+        test_data: test_summary,
+        live_scenes: scenes.iter().map(|s| s.name.clone()).collect(),
+        seeds,
+        durations: Durations { data: data_seconds, training, evaluation, total: 0.0 },
+    };
+    progress.stage("writing figures and REPORT.md");
+    let first = profile.seeds[0];
+    let decisions = greedy_decisions(
+        &load_qnet(&final_file(&model_dir(&run.out, "qnet_im", first), QNET_FILE)?)?.0,
+        &test_steps,
+        first,
+    )?;
+    let figures = figures::write_figures(&run.out, &results, &test_steps, &decisions[0])?;
+    results.durations.total = started.elapsed().as_secs_f64();
+    let json = serde_json::to_vec_pretty(&results).map_err(|e| EvalError::Config(format!("results.json: {e}")))?;
+    let json_path = run.out.join("results.json");
+    std::fs::write(&json_path, json).map_err(io(&json_path))?;
+    let md_path = run.out.join("REPORT.md");
+    std::fs::write(&md_path, markdown::render(&results, &figures)).map_err(io(&md_path))?;
+    info!(report = %md_path.display(), total_s = format!("{:.0}", results.durations.total), "report written");
+    Ok(results)
+}
+
+/// Replay memory M holding every training step, each source its own stream.
+fn replay_of(train: Vec<SceneSteps>) -> Result<InMemoryReplay> {
+    let total: usize = train.iter().map(|s| s.steps.len()).sum();
+    let mut memory = InMemoryReplay::new(total.max(1));
+    for (k, source) in train.into_iter().enumerate() {
+        for step in source.steps {
+            memory.insert_from(k as u32, step)?;
+        }
+    }
+    Ok(memory)
+}
+
+/// Trains `spec` at `seed` until the profile's episodes are done (resuming
+/// its checkpoints); returns the seconds it took and the backend's name.
+fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: &InMemoryReplay) -> Result<(f64, String)> {
+    let _span = info_span!("train", model = %spec.name, seed).entered();
+    let dir = model_dir(&run.out, &spec.name, seed);
+    let config = run.profile.train_config(spec, seed);
+    let (mut trainer, mut history, resumed) = start_trainer(&dir, &config, true)?;
+    let backend = trainer.backend().name().to_string();
+    if let Some(done) = resumed {
+        info!(episodes_done = done, of = run.profile.episodes, "checkpoints found");
+    }
+    let t = Instant::now();
+    let mut trained = 0;
+    while trainer.progress().episodes_done < run.profile.episodes {
+        trained += 1;
+        let stats = trainer.learning_phase(memory)?;
+        info!(
+            episode = stats.episode,
+            of = run.profile.episodes,
+            seconds = format!("{:.1}", stats.seconds),
+            pnet_accuracy = stats.pnet_accuracy_all.map(|a| format!("{a:.3}")).unwrap_or_else(|| "-".into()),
+            mean_reward = format!("{:.3}", stats.mean_reward),
+            "episode trained"
+        );
+        history.push(stats);
+        save_progress(&dir, &trainer, &config, &history)?;
+    }
+    // 0 says "nothing to train": the checkpoints were complete.
+    Ok((if trained > 0 { t.elapsed().as_secs_f64() } else { 0.0 }, backend))
+}
+
+/// `file` in the newest checkpoint of `dir`, or an error saying it is missing.
+fn final_file(dir: &Path, file: &str) -> Result<PathBuf> {
+    let latest = latest_dir(dir)?
+        .ok_or_else(|| EvalError::Config(format!("{} holds no checkpoint to evaluate", dir.display())))?;
+    Ok(latest.join(file))
+}
+
+/// What every evaluation at one seed shares.
+struct EvalContext<'a> {
+    run: &'a ReportRun,
+    seed: u64,
+    scenes: &'a [SceneConfig],
+    test: &'a [Step],
+    labels: &'a [Action],
+}
+
+impl EvalContext<'_> {
+    fn live(&self, policy: &mut dyn Policy, reference: &Pnet) -> Result<Vec<LiveTally>> {
+        let p = &self.run.profile;
+        self.scenes
+            .iter()
+            .enumerate()
+            .map(|(k, scene)| {
+                let world_seed = scene_seed(p.data_seed, Purpose::Live, k);
+                live_evaluation(
+                    policy,
+                    scene,
+                    p.frame_size,
+                    p.live_steps_per_scene,
+                    world_seed,
+                    reference,
+                    &RewardTable::NEUTRAL,
+                )
+            })
+            .collect()
+    }
+
+    fn evaluate_model(&self, spec: &ModelSpec, reference: &Pnet) -> Result<ModelResult> {
+        let p = &self.run.profile;
+        let dir = model_dir(&self.run.out, &spec.name, self.seed);
+        let latest = latest_dir(&dir)?
+            .ok_or_else(|| EvalError::Config(format!("{} holds no checkpoint to evaluate", dir.display())))?;
+        let ckpt = hri_learner::checkpoint::load_checkpoint(&latest)?;
+        let (qnet, version) = load_qnet(&latest.join(QNET_FILE))?;
+        let decisions = greedy_decisions(&qnet, self.test, self.seed)?;
+        let decisions = GreedyMode::ALL
+            .iter()
+            .zip(decisions)
+            .map(|(mode, chosen)| DecisionResult::new(mode.label(), confusion(self.labels, &chosen)))
+            .collect();
+        let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
+        let pnet_test =
+            if intrinsic { Some(pnet_accuracy(&load_pnet(&latest.join(PNET_FILE))?, self.test)?) } else { None };
+        let mut policy = QnetPolicy::new(qnet, version, 0.0, self.seed);
+        let live = self.live(&mut policy, reference)?;
+
+        let main = spec.studies.contains(&crate::protocol::Study::Main);
+        let mut pnet_test_per_episode = Vec::new();
+        let mut live_reward_per_episode = Vec::new();
+        for episode in 1..=p.episodes {
+            let ep = episode_dir(&dir, episode);
+            if spec.name == "qnet_im" {
+                pnet_test_per_episode.push(pnet_accuracy(&load_pnet(&ep.join(PNET_FILE))?, self.test)?);
+            }
+            if main && p.live_every_episode {
+                let total = if episode == p.episodes {
+                    LiveTally::sum(&live).total_reward
+                } else {
+                    let (q, v) = load_qnet(&ep.join(QNET_FILE))?;
+                    LiveTally::sum(&self.live(&mut QnetPolicy::new(q, v, 0.0, self.seed), reference)?).total_reward
+                };
+                live_reward_per_episode.push(total);
+            }
+        }
+        Ok(ModelResult {
+            model: spec.name.clone(),
+            train_seconds: 0.0,
+            history: ckpt.history,
+            pnet_test,
+            pnet_test_per_episode,
+            decisions,
+            live,
+            live_reward_per_episode,
+        })
+    }
+
+    fn evaluate_random(&self, reference: &Pnet) -> Result<RandomResult> {
+        // Another stream than the models' tie-breaking, so the two never share draws.
+        let chosen = random_decisions(self.test.len(), self.seed.wrapping_add(0x5241_4e44));
+        let decisions = DecisionResult::new("random", confusion(self.labels, &chosen));
+        let live = self.live(&mut RandomPolicy::new(self.seed), reference)?;
+        Ok(RandomResult { decisions, live })
+    }
+}

@@ -1,0 +1,255 @@
+//! What a report run measured, as written to `results.json`: everything the
+//! tables and plots are drawn from, per training seed, plus the aggregation
+//! over seeds (mean and standard deviation).
+
+use crate::confusion::{Confusion, OneVsRest};
+use crate::live::LiveTally;
+use crate::protocol::{ModelSpec, Profile};
+use crate::test_set::PnetAccuracy;
+use hri_common::{Action, NUM_ACTIONS};
+use hri_learner::stats::EpisodeStats;
+use serde::{Deserialize, Serialize};
+
+/// One action's one-vs-rest metrics (Tables 2-3); `None` where undefined.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ActionMetrics {
+    pub f1: Option<f64>,
+    pub tpr: Option<f64>,
+    pub tnr: Option<f64>,
+    pub fpr: Option<f64>,
+    pub fnr: Option<f64>,
+    pub accuracy: Option<f64>,
+    pub precision: Option<f64>,
+}
+
+impl ActionMetrics {
+    fn of(o: &OneVsRest) -> ActionMetrics {
+        ActionMetrics {
+            f1: o.f1(),
+            tpr: o.tpr(),
+            tnr: o.tnr(),
+            fpr: o.fpr(),
+            fnr: o.fnr(),
+            accuracy: o.accuracy(),
+            precision: o.precision(),
+        }
+    }
+
+    pub fn values(&self) -> [Option<f64>; 7] {
+        [self.f1, self.tpr, self.tnr, self.fpr, self.fnr, self.accuracy, self.precision]
+    }
+}
+
+/// The decisions of one policy (a model in one greedy mode, or random) on the test set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecisionResult {
+    /// `G-D`, `G`, `D`, or `random`.
+    pub mode: String,
+    pub confusion: Confusion,
+    /// W, LTH, H, HS.
+    pub per_action: [ActionMetrics; NUM_ACTIONS],
+    /// "Overall": each metric's mean over the four actions (macro average).
+    pub overall: ActionMetrics,
+    /// F1 averaged with each action weighted by how often it is the label.
+    pub weighted_f1: Option<f64>,
+    /// The share of states where the chosen action is the label.
+    pub exact_accuracy: Option<f64>,
+    /// How often each action was chosen, W..HS (wait-hacking shows here).
+    pub chosen_shares: [f64; NUM_ACTIONS],
+}
+
+impl DecisionResult {
+    pub fn new(mode: &str, confusion: Confusion) -> DecisionResult {
+        let total = confusion.total().max(1) as f64;
+        let chosen = |a: Action| (0..NUM_ACTIONS).map(|l| confusion.counts[l][a.index()]).sum::<u64>() as f64;
+        let m = |f: fn(&OneVsRest) -> Option<f64>| confusion.macro_average(f);
+        DecisionResult {
+            mode: mode.to_string(),
+            per_action: Action::ALL.map(|a| ActionMetrics::of(&confusion.one_vs_rest(a))),
+            overall: ActionMetrics {
+                f1: m(OneVsRest::f1),
+                tpr: m(OneVsRest::tpr),
+                tnr: m(OneVsRest::tnr),
+                fpr: m(OneVsRest::fpr),
+                fnr: m(OneVsRest::fnr),
+                accuracy: m(OneVsRest::accuracy),
+                precision: m(OneVsRest::precision),
+            },
+            weighted_f1: confusion.weighted_average(OneVsRest::f1),
+            exact_accuracy: confusion.accuracy(),
+            chosen_shares: Action::ALL.map(|a| chosen(a) / total),
+            confusion,
+        }
+    }
+}
+
+/// A trained model's results at one seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelResult {
+    pub model: String,
+    /// Seconds spent training it in this run (0 when its checkpoints were already complete).
+    pub train_seconds: f64,
+    /// Per-episode training statistics (from the checkpoint, resumed episodes included).
+    pub history: Vec<EpisodeStats>,
+    /// Table 1 on the test set; `None` for Qnet_d, which trains no Pnet.
+    pub pnet_test: Option<PnetAccuracy>,
+    /// Table 1 after each episode (Qnet_im only).
+    pub pnet_test_per_episode: Vec<PnetAccuracy>,
+    /// G-D, G, D.
+    pub decisions: Vec<DecisionResult>,
+    /// Greedy (fused) live runs, one per scene.
+    pub live: Vec<LiveTally>,
+    /// Total live reward over all scenes after each episode (Qnet_im and Qnet_d, when the profile asks).
+    pub live_reward_per_episode: Vec<f64>,
+}
+
+impl ModelResult {
+    pub fn decision(&self, mode: &str) -> Option<&DecisionResult> {
+        self.decisions.iter().find(|d| d.mode == mode)
+    }
+
+    pub fn live_total(&self) -> LiveTally {
+        LiveTally::sum(&self.live)
+    }
+}
+
+/// The random policy at one seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RandomResult {
+    pub decisions: DecisionResult,
+    pub live: Vec<LiveTally>,
+}
+
+/// Everything measured at one training seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedResult {
+    pub seed: u64,
+    pub models: Vec<ModelResult>,
+    pub random: RandomResult,
+}
+
+impl SeedResult {
+    pub fn model(&self, name: &str) -> Option<&ModelResult> {
+        self.models.iter().find(|m| m.model == name)
+    }
+}
+
+/// One data source's content: how many steps, and what they hold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SourceSummary {
+    pub source: String,
+    pub steps: usize,
+    /// Executed actions, W..HS, as shares.
+    pub action_shares: [f64; NUM_ACTIONS],
+    /// Handshake, eye contact, smile after a step, as shares.
+    pub event_rates: [f64; 3],
+    /// Evaluator labels, W..HS, as shares (test sets).
+    pub label_shares: Option<[f64; NUM_ACTIONS]>,
+}
+
+impl SourceSummary {
+    pub fn of(source: &str, steps: &[hri_common::Step]) -> SourceSummary {
+        let n = steps.len().max(1) as f64;
+        let share = |f: &dyn Fn(&hri_common::Step) -> bool| steps.iter().filter(|s| f(s)).count() as f64 / n;
+        let labelled = steps.iter().all(|s| s.label.is_some()) && !steps.is_empty();
+        SourceSummary {
+            source: source.to_string(),
+            steps: steps.len(),
+            action_shares: Action::ALL.map(|a| share(&|s| s.action == a)),
+            event_rates: [share(&|s| s.events.handshake), share(&|s| s.events.eye_contact), share(&|s| s.events.smile)],
+            label_shares: labelled.then(|| Action::ALL.map(|a| share(&|s| s.label == Some(a)))),
+        }
+    }
+}
+
+/// Wall times of the stages, seconds.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Durations {
+    pub data: f64,
+    pub training: f64,
+    pub evaluation: f64,
+    pub total: f64,
+}
+
+/// The whole report's measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportResults {
+    pub profile: Profile,
+    pub models: Vec<ModelSpec>,
+    pub backend: String,
+    pub train_data: Vec<SourceSummary>,
+    pub test_data: Vec<SourceSummary>,
+    pub live_scenes: Vec<String>,
+    pub seeds: Vec<SeedResult>,
+    pub durations: Durations,
+}
+
+/// Mean and (sample) standard deviation of the defined values; `None` when none is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanSd {
+    pub mean: f64,
+    /// `None` with a single value.
+    pub sd: Option<f64>,
+    pub n: usize,
+}
+
+pub fn mean_sd(values: impl IntoIterator<Item = Option<f64>>) -> Option<MeanSd> {
+    let v: Vec<f64> = values.into_iter().flatten().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (n > 1).then(|| (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
+    Some(MeanSd { mean, sd, n })
+}
+
+impl ReportResults {
+    /// `f` of model `name` at every seed, aggregated.
+    pub fn over_seeds(&self, name: &str, f: impl Fn(&ModelResult) -> Option<f64>) -> Option<MeanSd> {
+        mean_sd(self.seeds.iter().map(|s| s.model(name).and_then(&f)))
+    }
+
+    /// `f` of the random policy at every seed, aggregated.
+    pub fn random_over_seeds(&self, f: impl Fn(&RandomResult) -> Option<f64>) -> Option<MeanSd> {
+        mean_sd(self.seeds.iter().map(|s| f(&s.random)))
+    }
+
+    pub fn spec(&self, name: &str) -> Option<&ModelSpec> {
+        self.models.iter().find(|m| m.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Action::*;
+
+    #[test]
+    fn mean_and_spread_by_hand() {
+        let m = mean_sd([Some(1.0), Some(3.0), None]).unwrap();
+        assert_eq!((m.mean, m.n), (2.0, 2));
+        assert!((m.sd.unwrap() - 2f64.sqrt()).abs() < 1e-12);
+        let one = mean_sd([Some(0.5)]).unwrap();
+        assert_eq!((one.mean, one.sd), (0.5, None));
+        assert_eq!(mean_sd([None, None]), None);
+    }
+
+    #[test]
+    fn decision_result_reads_shares_and_overall_from_the_confusion() {
+        let mut c = Confusion::default();
+        // Always Wait on 2 W-labelled and 2 HS-labelled states.
+        for (l, a) in [(Wait, Wait), (Wait, Wait), (Handshake, Wait), (Handshake, Wait)] {
+            c.add(l, a);
+        }
+        let d = DecisionResult::new("G-D", c);
+        assert_eq!(d.chosen_shares, [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(d.exact_accuracy, Some(0.5));
+        // W: tp 2, fp 2 -> F1 = 4 / 6; HS: tp 0, fn 2 -> F1 0; LTH and H never occur -> undefined.
+        assert!((d.per_action[0].f1.unwrap() - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(d.per_action[3].f1, Some(0.0));
+        assert_eq!((d.per_action[1].f1, d.per_action[2].f1), (None, None));
+        assert!((d.overall.f1.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert!((d.weighted_f1.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+    }
+}

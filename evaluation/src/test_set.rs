@@ -1,0 +1,172 @@
+//! Evaluation on a labelled test set (paper section 5): Table 1, Pnet's
+//! accuracy at predicting the next step's events, and the greedy decisions
+//! whose agreement with the evaluator's label Tables 2 and 3 measure.
+//!
+//! A test-set step holds s(t), the random action a(t) taken there, the events
+//! e(t+1) it led to and the evaluator's label of s(t).
+
+use crate::confusion::Confusion;
+use crate::error::{EvalError, Result};
+use crate::nets;
+use hri_common::model::greedy::{greedy_action, GreedyMode};
+use hri_common::model::{DualQnet, Pnet};
+use hri_common::reward::round_prediction;
+use hri_common::{Action, Events, State, Step, NUM_ACTIONS, NUM_EVENTS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Table 1: how often Pnet's rounded prediction was right, for all three
+/// events at once and for each (handshake, eye contact, smile), beside what
+/// always predicting the test set's most common outcome would score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PnetAccuracy {
+    pub transitions: usize,
+    pub all: f64,
+    pub per_event: [f64; NUM_EVENTS],
+    /// Always predicting the most frequent event triple.
+    pub majority_all: f64,
+    /// Always predicting each event's more frequent value.
+    pub majority_per_event: [f64; NUM_EVENTS],
+}
+
+/// Scores predictions against the events that followed.
+pub fn score_predictions(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> Result<PnetAccuracy> {
+    if predicted.len() != actual.len() || actual.is_empty() {
+        return Err(EvalError::Config(format!(
+            "Pnet accuracy needs one prediction per transition and at least one transition, got {} and {}",
+            predicted.len(),
+            actual.len()
+        )));
+    }
+    let n = actual.len() as f64;
+    let (mut all, mut per_event) = (0usize, [0usize; NUM_EVENTS]);
+    for (p, e) in predicted.iter().zip(actual) {
+        let (p, e) = (round_prediction(*p), e.to_bools());
+        all += (p == e) as usize;
+        for j in 0..NUM_EVENTS {
+            per_event[j] += (p[j] == e[j]) as usize;
+        }
+    }
+    let mut triples = std::collections::HashMap::new();
+    let mut ones = [0usize; NUM_EVENTS];
+    for e in actual {
+        *triples.entry(e.to_bools()).or_insert(0usize) += 1;
+        for (j, b) in e.to_bools().iter().enumerate() {
+            ones[j] += *b as usize;
+        }
+    }
+    let majority_triple = triples.values().copied().max().unwrap_or(0);
+    Ok(PnetAccuracy {
+        transitions: actual.len(),
+        all: all as f64 / n,
+        per_event: per_event.map(|k| k as f64 / n),
+        majority_all: majority_triple as f64 / n,
+        majority_per_event: ones.map(|k| k.max(actual.len() - k) as f64 / n),
+    })
+}
+
+/// Table 1 for `pnet` on `steps`.
+pub fn pnet_accuracy(pnet: &Pnet, steps: &[Step]) -> Result<PnetAccuracy> {
+    let states: Vec<&State> = steps.iter().map(|s| &s.state).collect();
+    let actions: Vec<Action> = steps.iter().map(|s| s.action).collect();
+    let predicted = nets::predictions(pnet, &states, &actions)?;
+    let actual: Vec<Events> = steps.iter().map(|s| s.events).collect();
+    score_predictions(&predicted, &actual)
+}
+
+/// The evaluator's label of every step, refusing a test set without labels.
+pub fn labels(steps: &[Step]) -> Result<Vec<Action>> {
+    steps
+        .iter()
+        .map(|s| {
+            s.label.ok_or_else(|| {
+                EvalError::Config(format!(
+                    "test step {} of episode {} has no evaluator label: a test set must be recorded with labels (hri-actor test-set)",
+                    s.index, s.episode
+                ))
+            })
+        })
+        .collect()
+}
+
+/// The greedy action of `qnet` in each state, for each of [`GreedyMode::ALL`]
+/// (fused G-D, gray only, depth only). Ties are broken by a stream seeded with `seed`.
+pub fn greedy_decisions(qnet: &DualQnet, steps: &[Step], seed: u64) -> Result<[Vec<Action>; 3]> {
+    let states: Vec<&State> = steps.iter().map(|s| &s.state).collect();
+    let q = nets::q_values(qnet, &states)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    Ok(GreedyMode::ALL.map(|mode| q.iter().map(|(g, d)| greedy_action(mode, *g, *d, &mut rng)).collect()))
+}
+
+/// The paper's Qnet_rand on the test set: a uniformly random action per state.
+pub fn random_decisions(n: usize, seed: u64) -> Vec<Action> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| Action::from_index(rng.random_range(0..NUM_ACTIONS)).expect("index < 4")).collect()
+}
+
+/// The confusion matrix of decisions against labels.
+pub fn confusion(labels: &[Action], chosen: &[Action]) -> Confusion {
+    assert_eq!(labels.len(), chosen.len(), "one decision per label");
+    let mut c = Confusion::default();
+    for (l, a) in labels.iter().zip(chosen) {
+        c.add(*l, *a);
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(h: bool, e: bool, s: bool) -> Events {
+        Events { handshake: h, eye_contact: e, smile: s }
+    }
+
+    #[test]
+    fn pnet_accuracy_counts_rounded_predictions_by_hand() {
+        // Four transitions; predictions rounded at 0.5.
+        let predicted = [[0.1, 0.9, 0.2], [0.6, 0.4, 0.5], [0.0, 0.0, 0.0], [0.49, 0.51, 0.9]];
+        let actual = [ev(false, true, false), ev(true, false, false), ev(false, true, true), ev(false, true, true)];
+        let a = score_predictions(&predicted, &actual).unwrap();
+        // All right: #1 and #4. Handshake right in all 4; eye contact in 1, 2, 4; smile in 1, 4.
+        assert_eq!(a.all, 0.5);
+        assert_eq!(a.per_event, [1.0, 0.75, 0.5]);
+        // Most frequent triple: (0,1,1) twice. Majorities: handshake 3 of 4 false, eye 3 of 4 true, smile 2/2.
+        assert_eq!(a.majority_all, 0.5);
+        assert_eq!(a.majority_per_event, [0.75, 0.75, 0.5]);
+        assert_eq!(a.transitions, 4);
+    }
+
+    #[test]
+    fn mismatched_or_empty_inputs_are_refused() {
+        assert!(score_predictions(&[], &[]).is_err());
+        assert!(score_predictions(&[[0.0; 3]], &[]).is_err());
+    }
+
+    #[test]
+    fn random_decisions_are_seeded_and_cover_every_action() {
+        let a = random_decisions(400, 3);
+        assert_eq!(a, random_decisions(400, 3));
+        assert_ne!(a, random_decisions(400, 4));
+        for act in Action::ALL {
+            let k = a.iter().filter(|&&x| x == act).count();
+            assert!((60..140).contains(&k), "{act}: {k} of 400");
+        }
+    }
+
+    #[test]
+    fn unlabelled_steps_are_refused_by_name() {
+        let step = Step {
+            episode: 2,
+            index: 7,
+            state: State::blank(100),
+            action: Action::Wait,
+            events: Events::default(),
+            terminal: false,
+            label: None,
+        };
+        let err = labels(&[step]).unwrap_err().to_string();
+        assert!(err.contains("test step 7 of episode 2 has no evaluator label"), "{err}");
+    }
+}

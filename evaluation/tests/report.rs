@@ -1,0 +1,189 @@
+//! The report command end to end, as a user runs it: the `quick` profile
+//! (checked for sanity, not for a target number), resuming a report folder,
+//! and clear errors for bad input.
+
+use hri_common::dataset::DatasetWriter;
+use hri_common::reward::RewardMode;
+use hri_common::{Action, Events, State, Step};
+use hri_evaluation::protocol::{models, Profile};
+use hri_evaluation::report::results::{DecisionResult, ReportResults};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn report(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hri-report")).args(args).output().expect("hri-report runs")
+}
+
+fn ok(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "hri-report failed:\n{}", &stderr[stderr.len().saturating_sub(4000)..]);
+    stderr.into_owned()
+}
+
+fn read_results(dir: &Path) -> ReportResults {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+fn unit(what: &str, v: f64) {
+    assert!((0.0..=1.0).contains(&v), "{what} = {v} is outside [0, 1]");
+}
+
+fn check_decisions(what: &str, d: &DecisionResult, test_steps: u64) {
+    assert_eq!(d.confusion.total(), test_steps, "{what}: one decision per test state");
+    for (i, a) in d.per_action.iter().chain([&d.overall]).enumerate() {
+        for v in a.values().into_iter().flatten() {
+            unit(&format!("{what} metric of row {i}"), v);
+        }
+    }
+    for v in [d.weighted_f1, d.exact_accuracy].into_iter().flatten() {
+        unit(what, v);
+    }
+    d.chosen_shares.iter().for_each(|&v| unit(what, v));
+    assert!((d.chosen_shares.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{what}: shares sum to 1");
+    // F1 is defined wherever the action is a label or chosen; the test set has every label.
+    assert!(d.overall.f1.is_some(), "{what}: overall F1 undefined");
+}
+
+fn check_png(path: &Path) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap_or_else(|e| panic!("{} is not a PNG: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap_or_else(|e| panic!("{} does not decode: {e}", path.display()));
+    assert!(info.width > 100 && info.height > 100, "{}: {}x{}", path.display(), info.width, info.height);
+}
+
+#[test]
+fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let stderr = ok(&report(&["--profile", "quick", "--out", out.to_str().unwrap()]));
+    assert!(stderr.contains("stage=\"1/36\"") && stderr.contains("stage=\"36/36\""), "progress is shown");
+
+    let r = read_results(&out);
+    let p = Profile::quick();
+    assert_eq!(r.profile, p);
+    let test_steps = (p.test_steps_per_scene * 3) as u64;
+    assert_eq!(r.test_data.iter().map(|s| s.steps as u64).sum::<u64>(), test_steps);
+    assert_eq!(r.seeds.iter().map(|s| s.seed).collect::<Vec<_>>(), p.seeds);
+    for s in &r.seeds {
+        assert_eq!(s.models.len(), models().len());
+        for spec in models() {
+            let m = s.model(&spec.name).unwrap_or_else(|| panic!("{} not evaluated at seed {}", spec.name, s.seed));
+            let what = format!("{} seed {}", spec.name, s.seed);
+            assert_eq!(m.history.len() as u64, p.episodes, "{what}");
+            assert_eq!(m.decisions.iter().map(|d| d.mode.as_str()).collect::<Vec<_>>(), ["G-D", "G", "D"]);
+            m.decisions.iter().for_each(|d| check_decisions(&what, d, test_steps));
+            assert_eq!(m.live.len(), 3, "{what}: one live run per scene");
+            for t in &m.live {
+                assert_eq!(t.steps as usize, p.live_steps_per_scene, "{what} live in {}", t.scene);
+                assert!(t.total_reward.is_finite());
+                if let Some(h) = t.handshake_ratio() {
+                    unit(&what, h);
+                }
+            }
+            match spec.reward {
+                RewardMode::Intrinsic { .. } => {
+                    let a = m.pnet_test.as_ref().unwrap_or_else(|| panic!("{what}: no Table 1"));
+                    for v in [a.all, a.majority_all].iter().chain(&a.per_event).chain(&a.majority_per_event) {
+                        unit(&what, *v);
+                    }
+                }
+                RewardMode::Direct => assert!(m.pnet_test.is_none(), "Qnet_d trains no Pnet"),
+            }
+        }
+        let im = s.model("qnet_im").unwrap();
+        assert_eq!(im.pnet_test_per_episode.len() as u64, p.episodes);
+        assert_eq!(im.live_reward_per_episode.len() as u64, p.episodes);
+        check_decisions("random", &s.random.decisions, test_steps);
+        assert_eq!(s.random.live.iter().map(|t| t.steps).sum::<u64>() as usize, 3 * p.live_steps_per_scene);
+    }
+
+    // REPORT.md holds every table and links every figure, and each figure is a valid PNG.
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for heading in
+        ["## Table 1", "## Table 2", "## Table 3", "## Figure 5", "## Figure 11a", "## Figure 11b", "## Settings"]
+    {
+        assert!(md.contains(heading), "REPORT.md lacks {heading}");
+    }
+    let links: Vec<&str> =
+        md.match_indices("](figures/").map(|(i, _)| &md[i + 2..i + 2 + md[i + 2..].find(')').unwrap()]).collect();
+    for plot in ["reward-per-episode", "f1-per-action", "reward-tables", "penalty-sweep", "pnet-per-episode"] {
+        assert!(links.iter().any(|l| l.contains(plot)), "REPORT.md does not show {plot}");
+    }
+    assert!(links.iter().any(|l| l.contains("decisions/")), "no decision sheets");
+    for link in links {
+        check_png(&out.join(link));
+    }
+}
+
+#[test]
+fn a_report_folder_resumes_training_where_it_stopped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let profile_path = dir.path().join("tiny.toml");
+    let mut p = Profile {
+        name: "tiny".into(),
+        train_steps_per_scene: 30,
+        test_steps_per_scene: 20,
+        live_steps_per_scene: 10,
+        episodes: 1,
+        minibuffer_size: 25,
+        seeds: vec![4],
+        live_every_episode: false,
+        ..Profile::quick()
+    };
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let args = ["--profile", profile_path.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    ok(&report(&args));
+    let first = read_results(&out);
+    assert!(first.seeds[0].models.iter().all(|m| m.history.len() == 1 && m.train_seconds > 0.0));
+
+    // One more episode: each model resumes from its checkpoint and trains only that one.
+    p.episodes = 2;
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let stderr = ok(&report(&args));
+    assert!(stderr.contains("checkpoints found") && stderr.contains("episodes_done=1"), "{stderr}");
+    let second = read_results(&out);
+    for (a, b) in first.seeds[0].models.iter().zip(&second.seeds[0].models) {
+        assert_eq!(b.history.len(), 2, "{}", b.model);
+        assert_eq!(a.history[0], b.history[0], "{}: the first episode is kept, not retrained", b.model);
+    }
+    // Nothing left to train: the report is rebuilt from the checkpoints alone.
+    ok(&report(&args));
+    let third = read_results(&out);
+    assert!(third.seeds[0].models.iter().all(|m| m.train_seconds == 0.0));
+    assert_eq!(third.seeds[0].models[0].decisions, second.seeds[0].models[0].decisions);
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(md.contains("no (checkpoints complete)"));
+}
+
+#[test]
+fn bad_input_gets_a_clear_error() {
+    let out = report(&["--profile", "nope", "--out", "/nonexistent/x"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("neither `quick` nor `paper`"));
+
+    // A test set without evaluator labels cannot score decisions.
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("unlabelled");
+    let mut w = DatasetWriter::create(&data, 100, "no labels").unwrap();
+    for i in 0..3 {
+        let step = Step {
+            episode: 0,
+            index: i,
+            state: State::blank(100),
+            action: Action::Wait,
+            events: Events::default(),
+            terminal: i == 2,
+            label: None,
+        };
+        w.write_step(&step).unwrap();
+    }
+    w.finish().unwrap();
+    let out_dir = dir.path().join("r");
+    let out =
+        report(&["--profile", "quick", "--out", out_dir.to_str().unwrap(), "--test-data", data.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("has no evaluator label"), "{stderr}");
+}
