@@ -36,6 +36,11 @@ pub enum LearnerError {
 
     #[error("zenoh: {0}")]
     Zenoh(String),
+
+    /// libtorch refused an operation (the `tch` backend).
+    #[cfg(feature = "tch")]
+    #[error("libtorch: {0}")]
+    Tch(#[from] tch::TchError),
 }
 
 pub type Result<T, E = LearnerError> = std::result::Result<T, E>;

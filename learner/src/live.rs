@@ -52,6 +52,7 @@ pub struct LiveRun {
     pub resume: bool,
     /// How long one replay-service query may take.
     pub query_timeout: Duration,
+    pub backend: crate::backend::BackendChoice,
 }
 
 fn zerr(e: impl std::fmt::Display) -> LearnerError {
@@ -198,7 +199,7 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         .wait()
         .map_err(zerr)?;
     let replay = RemoteReplay::new(session.clone(), &run.shard, run.query_timeout);
-    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume)?;
+    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume, &run.backend)?;
     let frame_size = run.config.frame_size;
     let mut checkpoint = None;
     if let (Some(done), Some(dir)) = (resumed_from, crate::checkpoint::latest_dir(&run.out)?) {

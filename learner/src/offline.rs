@@ -2,8 +2,7 @@
 //! every recorded step goes into replay memory M, then M episodes of the
 //! learning phase run, each followed by a checkpoint.
 
-use crate::backend::candle::CandleBackend;
-use crate::backend::LearnerBackend;
+use crate::backend::{AnyBackend, BackendChoice, LearnerBackend};
 use crate::checkpoint::{has_checkpoint, load_latest, save_checkpoint, Checkpoint};
 use crate::config::TrainConfig;
 use crate::error::{LearnerError, Result};
@@ -25,6 +24,7 @@ pub struct OfflineRun {
     pub config: TrainConfig,
     /// Continue from the newest checkpoint in `out`, if there is one.
     pub resume: bool,
+    pub backend: BackendChoice,
 }
 
 /// The result of a run: per-episode statistics, resumed episodes included.
@@ -68,7 +68,7 @@ pub fn train_offline(run: &OfflineRun) -> Result<OfflineOutcome> {
     }
     info!(steps = memory.len(), sampleable = memory.sampleable(), frame_size, "replay memory ready");
 
-    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume)?;
+    let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume, &run.backend)?;
     let mut checkpoint = None;
     while trainer.progress().episodes_done < run.episodes {
         let stats = trainer.learning_phase(&memory)?;
@@ -80,15 +80,17 @@ pub fn train_offline(run: &OfflineRun) -> Result<OfflineOutcome> {
     Ok(OfflineOutcome { history, resumed_from, steps_in_memory: memory.len(), checkpoint })
 }
 
-/// A trainer for `config`: resumed from the newest checkpoint in `out` when
-/// `resume` (refusing one trained with another configuration), fresh
-/// otherwise. Returns it, the history so far and the episode resumed from.
+/// A trainer for `config` on `choice`'s backend: resumed from the newest
+/// checkpoint in `out` when `resume` (refusing one trained with another
+/// configuration; one written by the other backend loads), fresh otherwise.
+/// Returns it, the history so far and the episode resumed from.
 pub fn start_trainer(
     out: &std::path::Path,
     config: &TrainConfig,
     resume: bool,
-) -> Result<(Trainer<CandleBackend>, Vec<EpisodeStats>, Option<u64>)> {
-    let mut backend = CandleBackend::new(config.frame_size, config.seed)?;
+    choice: &BackendChoice,
+) -> Result<(Trainer<AnyBackend>, Vec<EpisodeStats>, Option<u64>)> {
+    let mut backend = AnyBackend::new(choice, config.frame_size, config.seed)?;
     match if resume { load_latest(out)? } else { None } {
         Some(ckpt) => {
             if &ckpt.config != config {
@@ -115,9 +117,9 @@ pub fn start_trainer(
 }
 
 /// Writes the trainer's state as the next checkpoint in `out`; returns its folder.
-pub fn save_progress(
+pub fn save_progress<B: LearnerBackend>(
     out: &std::path::Path,
-    trainer: &Trainer<CandleBackend>,
+    trainer: &Trainer<B>,
     config: &TrainConfig,
     history: &[EpisodeStats],
 ) -> Result<PathBuf> {

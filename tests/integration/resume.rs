@@ -16,6 +16,7 @@ fn resumed_training_gives_the_same_weights_as_an_uninterrupted_run() {
         episodes,
         config: config.clone(),
         resume,
+        backend: Default::default(),
     };
 
     let straight = train_offline(&run("straight", 3, false)).unwrap();
@@ -56,6 +57,7 @@ fn resuming_with_another_configuration_is_refused() {
         episodes,
         config: small_config(seed),
         resume,
+        backend: Default::default(),
     };
     train_offline(&run(1, 1, false)).unwrap();
     let err = train_offline(&run(2, 2, true)).unwrap_err();

@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use hri_evaluation::protocol::Profile;
 use hri_evaluation::report::{run_report, ReportRun};
+use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,6 +29,12 @@ struct Cli {
     /// Test on these labelled dataset folders (`hri-actor test-set`) instead of the simulated test set (repeatable).
     #[arg(long = "test-data")]
     test_data: Vec<PathBuf>,
+    /// Tensor library for training: candle (the default) or tch (a build with `--features tch`).
+    #[arg(long, default_value = "candle")]
+    backend: String,
+    /// Training device: cpu, or cuda / cuda:N with `--backend tch`.
+    #[arg(long, default_value = "cpu")]
+    device: String,
     /// Print the profile's settings as TOML and exit.
     #[arg(long)]
     print_profile: bool,
@@ -54,7 +61,9 @@ fn run(cli: Cli) -> Result<()> {
         print!("{}", profile.to_toml());
         return Ok(());
     }
-    let run = ReportRun { profile, out: cli.out.clone(), train_data: cli.train_data, test_data: cli.test_data };
+    let backend = BackendChoice { kind: cli.backend.parse()?, device: cli.device };
+    let run =
+        ReportRun { profile, out: cli.out.clone(), train_data: cli.train_data, test_data: cli.test_data, backend };
     let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
     println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());
     Ok(())

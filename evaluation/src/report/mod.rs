@@ -31,7 +31,7 @@ use hri_common::model::greedy::GreedyMode;
 use hri_common::model::Pnet;
 use hri_common::reward::{RewardMode, RewardTable};
 use hri_common::{Action, Step};
-use hri_learner::backend::LearnerBackend;
+use hri_learner::backend::{BackendChoice, LearnerBackend};
 use hri_learner::checkpoint::{episode_dir, latest_dir, PNET_FILE, QNET_FILE};
 use hri_learner::offline::{save_progress, start_trainer};
 use hri_learner::replay_memory::{InMemoryReplay, ReplayMemory};
@@ -49,6 +49,8 @@ pub struct ReportRun {
     pub train_data: Vec<PathBuf>,
     /// Labelled dataset folders to test on instead of the simulated test set.
     pub test_data: Vec<PathBuf>,
+    /// What the models train with (evaluation always runs the candle nets on the CPU).
+    pub backend: BackendChoice,
 }
 
 /// Counts the report's stages so that progress lines say how far it is.
@@ -188,7 +190,7 @@ fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: &InMemoryRe
     let _span = info_span!("train", model = %spec.name, seed).entered();
     let dir = model_dir(&run.out, &spec.name, seed);
     let config = run.profile.train_config(spec, seed);
-    let (mut trainer, mut history, resumed) = start_trainer(&dir, &config, true)?;
+    let (mut trainer, mut history, resumed) = start_trainer(&dir, &config, true, &run.backend)?;
     let backend = trainer.backend().name().to_string();
     if let Some(done) = resumed {
         info!(episodes_done = done, of = run.profile.episodes, "checkpoints found");

@@ -4,10 +4,16 @@
 //! walk, rewards, Bellman targets, target sync, statistics. A backend owns the
 //! tensors: forward passes, backward passes and optimiser steps, and weight
 //! import/export as backend-neutral [`TensorMap`]s with the names of
-//! `hri_common::model::weights`. The candle backend is the default; a libtorch
-//! backend implements the same trait without a second copy of the algorithm.
+//! `hri_common::model::weights`. The candle backend is the default; the libtorch
+//! backend (feature `tch`) implements the same trait without a second copy of
+//! the algorithm; [`choice`] picks one at run time.
 
 pub mod candle;
+pub mod choice;
+#[cfg(feature = "tch")]
+pub mod libtorch;
+
+pub use choice::{AnyBackend, BackendChoice, BackendKind};
 
 use crate::config::RmsPropConfig;
 use crate::error::Result;

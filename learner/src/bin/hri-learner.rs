@@ -4,6 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hri_broker::Endpoints;
 use hri_common::reward::{RewardMode, RewardTable};
+use hri_learner::backend::BackendChoice;
 use hri_learner::live::{LiveMode, LiveRun};
 use hri_learner::offline::{train_offline, OfflineRun};
 use hri_learner::TrainConfig;
@@ -111,9 +112,19 @@ struct Settings {
     /// Continue from the newest checkpoint in --out.
     #[arg(long)]
     resume: bool,
+    /// Tensor library: candle (pure Rust, the default) or tch (libtorch; needs a build with `--features tch`).
+    #[arg(long, default_value = "candle")]
+    backend: String,
+    /// Device: cpu, or cuda / cuda:N with `--backend tch` and a CUDA libtorch.
+    #[arg(long, default_value = "cpu")]
+    device: String,
 }
 
 impl Settings {
+    fn backend(&self) -> Result<BackendChoice> {
+        Ok(BackendChoice { kind: self.backend.parse()?, device: self.device.clone() })
+    }
+
     /// The configuration: the file's (or the paper's) values, then the flags.
     fn config(&self, frame_size: usize) -> Result<TrainConfig> {
         let mut config = match &self.config {
@@ -187,6 +198,7 @@ fn train(args: TrainOfflineArgs) -> Result<()> {
         episodes: args.episodes,
         config,
         resume: args.settings.resume,
+        backend: args.settings.backend()?,
     };
     let outcome = train_offline(&run)?;
 
@@ -220,6 +232,7 @@ fn train_live(args: TrainLiveArgs) -> Result<()> {
         },
         config,
         resume: args.settings.resume,
+        backend: args.settings.backend()?,
         query_timeout: Duration::from_secs(args.query_timeout_s.max(1)),
     };
     let outcome = hri_learner::live::train_live(&run)?;

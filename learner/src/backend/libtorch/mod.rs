@@ -1,0 +1,297 @@
+//! The libtorch backend (cargo feature `tch`): the same networks, losses and
+//! optimisers as the candle backend, run by libtorch 2.13 on the CPU or a
+//! CUDA device. The algorithm stays in [`crate::trainer`]; this file only
+//! moves tensors.
+//!
+//! Fresh nets take their initial values from `hri_common::model::NetParams`
+//! with the candle backend's seeds, so one seed gives the same starting
+//! weights in both backends.
+
+pub mod nets;
+#[cfg(test)]
+mod parity_tests;
+
+use super::{BackendState, LearnerBackend};
+use crate::config::RmsPropConfig;
+use crate::error::{LearnerError, Result};
+use crate::replay_memory::Transition;
+use hri_common::model::{NetKind, NetParams, Stream, TensorMap, TrunkDims};
+use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
+use nets::{host, pnet_logits, q_values, rows, Net};
+use tch::{Device, Kind, Tensor};
+
+/// `--device`: `cpu`, `cuda` (device 0) or `cuda:N`.
+pub fn parse_device(name: &str) -> Result<Device> {
+    let device = match name {
+        "cpu" => Device::Cpu,
+        "cuda" => Device::Cuda(0),
+        other => match other.strip_prefix("cuda:").and_then(|n| n.parse::<usize>().ok()) {
+            Some(i) => Device::Cuda(i),
+            None => return Err(LearnerError::Config(format!("unknown device {other:?}: use cpu, cuda or cuda:N"))),
+        },
+    };
+    if let Device::Cuda(i) = device {
+        let n = tch::Cuda::device_count();
+        if !tch::Cuda::is_available() || i as i64 >= n {
+            return Err(LearnerError::Config(format!(
+                "device {name} asked for, but this libtorch sees {n} CUDA device(s) (is the wheel a CUDA build, and a GPU present?)"
+            )));
+        }
+    }
+    Ok(device)
+}
+
+/// Opt-in: `HRI_TCH_CHANNELS_LAST=1` runs the CPU convolutions channels-last.
+/// It trains 1.7x as fast here, but the parity test then finds one RMSprop
+/// accumulator (depth C1 weight) 1.2% of its scale away from candle's after a
+/// learning phase, against 6e-6 in the default layout; not yet explained, so
+/// it is not the default (BENCHMARKS.md).
+pub const CHANNELS_LAST_ENV: &str = "HRI_TCH_CHANNELS_LAST";
+
+/// Pnet, the learning Qnet, the target Qnet and the RMSprop accumulators, on one device.
+pub struct TchBackend {
+    device: Device,
+    channels_last: bool,
+    pnet: Net,
+    qnet: Net,
+    target: Net,
+    /// RMSprop's g and g2 for every Qnet tensor, indexed like `qnet.tensors`.
+    g: Vec<Tensor>,
+    g2: Vec<Tensor>,
+}
+
+/// A minibatch on the device.
+pub struct TchBatch {
+    gray: Tensor,
+    depth: Tensor,
+    next_gray: Tensor,
+    next_depth: Tensor,
+    /// `[B, 1]` i64 action indices.
+    actions: Tensor,
+    actions_one_hot: Tensor,
+    events: Tensor,
+}
+
+fn prefix(s: Stream) -> String {
+    format!("{}.", s.prefix())
+}
+
+impl TchBackend {
+    /// Fresh nets at `frame_size` on `device`, initialised from `seed` exactly as
+    /// [`super::candle::CandleBackend::new`] initialises them.
+    pub fn new(frame_size: usize, seed: u64, device: Device) -> Result<TchBackend> {
+        let dims = TrunkDims::new(frame_size)?;
+        let cl = device == Device::Cpu && std::env::var(CHANNELS_LAST_ENV).is_ok_and(|v| v == "1");
+        let pnet = NetParams::new(NetKind::Pnet, dims, seed.wrapping_mul(2))?.export()?;
+        let qnet = NetParams::new(NetKind::Qnet, dims, seed.wrapping_mul(2).wrapping_add(1))?.export()?;
+        let qnet_net = Net::from_map(NetKind::Qnet, &dims, &qnet, device, true, cl, "initial qnet")?;
+        let zeros = |n: &Net| -> Result<Vec<Tensor>> {
+            n.tensors.iter().map(|t| Ok(t.f_zeros_like()?.f_set_requires_grad(false)?)).collect()
+        };
+        Ok(TchBackend {
+            device,
+            channels_last: cl,
+            pnet: Net::from_map(NetKind::Pnet, &dims, &pnet, device, true, cl, "initial pnet")?,
+            target: Net::from_map(NetKind::Qnet, &dims, &qnet, device, false, cl, "initial qnet")?,
+            g: zeros(&qnet_net)?,
+            g2: zeros(&qnet_net)?,
+            qnet: qnet_net,
+        })
+    }
+
+    pub fn device(&self) -> Device {
+        self.device
+    }
+
+    /// Both streams' q-values of the learning Qnet for one state (the actor's
+    /// inference, for the benchmark), gray then depth.
+    pub fn q_values_of(&self, state: &State) -> Result<([f32; NUM_ACTIONS], [f32; NUM_ACTIONS])> {
+        let _guard = tch::no_grad_guard();
+        let q = |s: Stream, depth: bool| -> Result<[f32; NUM_ACTIONS]> {
+            Ok(rows::<NUM_ACTIONS>(&q_values(&self.qnet, &prefix(s), &self.frames(&[state], depth)?)?)?[0])
+        };
+        Ok((q(Stream::Gray, false)?, q(Stream::Depth, true)?))
+    }
+
+    fn frames(&self, states: &[&State], depth: bool) -> Result<Tensor> {
+        let size = states[0].frame_size;
+        let mut bytes = Vec::with_capacity(states.len() * State::plane_len(size));
+        for s in states {
+            bytes.extend_from_slice(if depth { &s.depth } else { &s.gray });
+        }
+        let shape = [states.len() as i64, hri_common::FRAMES_PER_STATE as i64, size as i64, size as i64];
+        // The same scaling as `hri_common::model::input::frames_tensor`: u8 * (1/255) in f32.
+        let x = Tensor::f_from_slice(&bytes)?
+            .f_reshape(shape)?
+            .to_device(self.device)
+            .to_kind(Kind::Float)
+            .f_mul_scalar((1.0f32 / 255.0) as f64)?;
+        if self.channels_last {
+            nets::channels_last(&x)
+        } else {
+            Ok(x)
+        }
+    }
+
+    fn zero_grads(net: &mut Net, which: &[usize]) {
+        for &i in which {
+            net.tensors[i].zero_grad();
+        }
+    }
+}
+
+impl LearnerBackend for TchBackend {
+    type Batch = TchBatch;
+
+    fn name(&self) -> &'static str {
+        match (self.device, self.channels_last) {
+            (Device::Cpu, false) => "tch-cpu",
+            (Device::Cpu, true) => "tch-cpu-channels-last",
+            _ => "tch-cuda",
+        }
+    }
+
+    fn upload(&self, transitions: &[&Transition]) -> Result<TchBatch> {
+        let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
+        let next = transitions
+            .iter()
+            .map(|t| match (&t.next_state, t.terminal) {
+                (Some(next), _) => Ok(next.as_ref()),
+                (None, true) => Ok(t.state.as_ref()),
+                (None, false) => {
+                    Err(LearnerError::Replay(format!("transition {:?} is not terminal but has no next state", t.key)))
+                }
+            })
+            .collect::<Result<Vec<&State>>>()?;
+        let n = transitions.len() as i64;
+        let idx: Vec<i64> = transitions.iter().map(|t| t.action.index() as i64).collect();
+        let mut one_hot = vec![0f32; transitions.len() * NUM_ACTIONS];
+        for (i, t) in transitions.iter().enumerate() {
+            one_hot[i * NUM_ACTIONS + t.action.index()] = 1.0;
+        }
+        let events: Vec<f32> = transitions.iter().flat_map(|t| t.events.as_array()).collect();
+        let on = |v: Tensor| v.to_device(self.device);
+        Ok(TchBatch {
+            gray: self.frames(&states, false)?,
+            depth: self.frames(&states, true)?,
+            next_gray: self.frames(&next, false)?,
+            next_depth: self.frames(&next, true)?,
+            actions: on(Tensor::f_from_slice(&idx)?.f_reshape([n, 1])?),
+            actions_one_hot: on(Tensor::f_from_slice(&one_hot)?.f_reshape([n, NUM_ACTIONS as i64])?),
+            events: on(Tensor::f_from_slice(&events)?.f_reshape([n, NUM_EVENTS as i64])?),
+        })
+    }
+
+    fn pnet_sgd_step(&mut self, b: &TchBatch, lr: f64) -> Result<f32> {
+        let all: Vec<usize> = (0..self.pnet.tensors.len()).collect();
+        Self::zero_grads(&mut self.pnet, &all);
+        let z = pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?;
+        // The candle backend's stable BCE: max(z, 0) - z y + log(1 + exp(-|z|)).
+        let per = z
+            .f_relu()?
+            .f_sub(&z.f_mul(&b.events)?)?
+            .f_add(&z.f_abs()?.f_neg()?.f_exp()?.f_add_scalar(1.0)?.f_log()?)?;
+        let loss = per.f_mean(Kind::Float)?;
+        loss.f_backward()?;
+        let _guard = tch::no_grad_guard();
+        for t in self.pnet.tensors.iter_mut() {
+            let step = t.grad().f_mul_scalar(lr)?;
+            let _ = t.f_sub_(&step)?;
+        }
+        Ok(host(&loss)?.data[0])
+    }
+
+    fn pnet_predict(&self, b: &TchBatch) -> Result<Vec<[f32; NUM_EVENTS]>> {
+        let _guard = tch::no_grad_guard();
+        rows::<NUM_EVENTS>(&pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?.f_sigmoid()?)
+    }
+
+    fn target_max_q(&self, stream: Stream, b: &TchBatch) -> Result<Vec<f32>> {
+        let _guard = tch::no_grad_guard();
+        let next = match stream {
+            Stream::Gray => &b.next_gray,
+            Stream::Depth => &b.next_depth,
+        };
+        Ok(host(&q_values(&self.target, &prefix(stream), next)?.f_amax([1], false)?)?.data)
+    }
+
+    fn qnet_step(
+        &mut self,
+        stream: Stream,
+        b: &TchBatch,
+        targets: &[f32],
+        td_clip: f32,
+        rmsprop: &RmsPropConfig,
+    ) -> Result<Vec<[f32; NUM_ACTIONS]>> {
+        let frames = match stream {
+            Stream::Gray => &b.gray,
+            Stream::Depth => &b.depth,
+        };
+        let p = prefix(stream);
+        let which = self.qnet.indices_with_prefix(&p);
+        Self::zero_grads(&mut self.qnet, &which);
+        let q = q_values(&self.qnet, &p, frames)?;
+        let q_taken = q.f_gather(1, &b.actions, false)?.f_squeeze_dim(1)?;
+        let targets = Tensor::f_from_slice(targets)?.to_device(self.device);
+        // As in the candle backend: the clipped TD error is a constant of the step.
+        let delta = targets.f_sub(&q_taken.f_detach()?)?.f_clamp(-td_clip as f64, td_clip as f64)?;
+        delta.f_mul(&q_taken)?.f_sum(Kind::Float)?.f_neg()?.f_backward()?;
+        let _guard = tch::no_grad_guard();
+        let rho = rmsprop.decay;
+        for &i in &which {
+            let d = self.qnet.tensors[i].grad();
+            self.g[i] = self.g[i].f_mul_scalar(rho)?.f_add(&d.f_mul_scalar(1.0 - rho)?)?;
+            self.g2[i] = self.g2[i].f_mul_scalar(rho)?.f_add(&d.f_square()?.f_mul_scalar(1.0 - rho)?)?;
+            let denom = self.g2[i].f_sub(&self.g[i].f_square()?)?.f_add_scalar(rmsprop.epsilon)?.f_sqrt()?;
+            let step = d.f_div(&denom)?.f_mul_scalar(rmsprop.lr)?;
+            let _ = self.qnet.tensors[i].f_sub_(&step)?;
+        }
+        rows::<NUM_ACTIONS>(&q.f_detach()?)
+    }
+
+    fn sync_target(&mut self) -> Result<()> {
+        self.target.copy_from(&self.qnet)
+    }
+
+    fn export_state(&self) -> Result<BackendState> {
+        // The candle backend's optimiser names: `gray/g/gray.c1.weight`, ...
+        let mut optimiser = TensorMap::new();
+        for (i, name) in self.qnet.names.iter().enumerate() {
+            let stream = name.split('.').next().unwrap_or_default();
+            optimiser.insert(format!("{stream}/g/{name}"), host(&self.g[i])?);
+            optimiser.insert(format!("{stream}/g2/{name}"), host(&self.g2[i])?);
+        }
+        Ok(BackendState {
+            pnet: self.pnet.export()?,
+            qnet: self.qnet.export()?,
+            qnet_target: self.target.export()?,
+            optimiser,
+        })
+    }
+
+    fn import_state(&mut self, state: &BackendState, source_name: &str) -> Result<()> {
+        self.pnet.import(&state.pnet, &format!("{source_name} (pnet)"))?;
+        self.qnet.import(&state.qnet, &format!("{source_name} (qnet)"))?;
+        self.target.import(&state.qnet_target, &format!("{source_name} (qnet target)"))?;
+        for (i, name) in self.qnet.names.iter().enumerate() {
+            let stream = name.split('.').next().unwrap_or_default();
+            for (kind, slot) in [("g", &mut self.g), ("g2", &mut self.g2)] {
+                let key = format!("{stream}/{kind}/{name}");
+                let t = state.optimiser.get(&key).ok_or_else(|| LearnerError::Checkpoint {
+                    path: source_name.into(),
+                    reason: format!("optimiser tensor {key:?} is missing"),
+                })?;
+                let expected: Vec<usize> = slot[i].size().iter().map(|&d| d as usize).collect();
+                if t.shape != expected {
+                    return Err(LearnerError::Checkpoint {
+                        path: source_name.into(),
+                        reason: format!("optimiser tensor {key:?} has shape {:?}, expected {expected:?}", t.shape),
+                    });
+                }
+                let dims: Vec<i64> = t.shape.iter().map(|&d| d as i64).collect();
+                slot[i] = Tensor::f_from_slice(&t.data)?.f_reshape(dims.as_slice())?.to_device(self.device);
+            }
+        }
+        Ok(())
+    }
+}
