@@ -42,10 +42,11 @@ pub fn parse_device(name: &str) -> Result<Device> {
 }
 
 /// Opt-in: `HRI_TCH_CHANNELS_LAST=1` runs the CPU convolutions channels-last.
-/// It trains 1.7x as fast here, but the parity test then finds one RMSprop
-/// accumulator (depth C1 weight) 1.2% of its scale away from candle's after a
-/// learning phase, against 6e-6 in the default layout; not yet explained, so
-/// it is not the default (BENCHMARKS.md).
+/// It trains 1.7x as fast here, but in 1 of 5 learning phases tried the
+/// parity test then finds one RMSprop accumulator (depth C1 weight) 1.2% of
+/// its scale away from candle's, against 6e-6 in the default layout; only
+/// C1's weight gradient differs. Not yet explained, so not the default
+/// (BENCHMARKS.md).
 pub const CHANNELS_LAST_ENV: &str = "HRI_TCH_CHANNELS_LAST";
 
 /// Pnet, the learning Qnet, the target Qnet and the RMSprop accumulators, on one device.
