@@ -2,10 +2,13 @@
 //! the action chosen against the human evaluators' label, and per action the
 //! one-vs-rest F1, TPR, TNR, FPR, FNR and accuracy.
 //!
-//! "Overall" is given two ways, and the report says which it shows: the macro
-//! average (the mean over the four actions, each counting the same) and the
-//! support-weighted average (each action weighted by how often it is the
-//! label). The paper does not say which it used.
+//! "Overall" is the micro average: the four one-vs-rest tables added together
+//! ([`Confusion::micro`]). The paper does not name its average, but its own
+//! overall cells are the micro average of its rows. Table 3's Qnet_d row has
+//! FNR 5.12 and FPR 1.70 = 5.12 / 3, with TPR, TNR and accuracy to match.
+//! The macro mean of its per-action TPRs would be 91.2, not 94.8. The macro
+//! average (each action counting the same) and the support-weighted average
+//! are kept as extra rows.
 
 use hri_common::{Action, NUM_ACTIONS};
 use serde::{Deserialize, Serialize};
@@ -81,6 +84,22 @@ impl Confusion {
     /// The share of states where the chosen action is the label.
     pub fn accuracy(&self) -> Option<f64> {
         ratio((0..NUM_ACTIONS).map(|i| self.counts[i][i]).sum(), self.total())
+    }
+
+    /// The four one-vs-rest tables added together (the micro average). Every
+    /// wrong decision is one false negative (of its label) and one false
+    /// positive (of its choice), so with error rate e: TPR = F1 = 1 - e,
+    /// FNR = e, FPR = e / 3, accuracy = 1 - e / 2.
+    pub fn micro(&self) -> OneVsRest {
+        let mut sum = OneVsRest { tp: 0, fp: 0, fn_: 0, tn: 0 };
+        for a in Action::ALL {
+            let o = self.one_vs_rest(a);
+            sum.tp += o.tp;
+            sum.fp += o.fp;
+            sum.fn_ += o.fn_;
+            sum.tn += o.tn;
+        }
+        sum
     }
 
     /// The mean of `metric` over the actions where it is defined.
@@ -162,6 +181,21 @@ mod tests {
         assert!(close(c.macro_average(OneVsRest::f1), f1s.iter().sum::<f64>() / 4.0));
         let weighted = (0.75 * 4.0 + 4.0 / 6.0 * 3.0 + 2.0 / 3.0 * 2.0 + 2.0 / 3.0) / 10.0;
         assert!(close(c.weighted_average(OneVsRest::f1), weighted));
+    }
+
+    #[test]
+    fn the_micro_average_reproduces_the_papers_overall_cells() {
+        let c = hand_made();
+        // hand_made: 10 states, 7 right (see the per-action test), so e = 0.3.
+        let m = c.micro();
+        assert_eq!((m.tp, m.fn_, m.fp, m.tn), (7, 3, 3, 27));
+        assert!(close(m.tpr(), 0.7) && close(m.f1(), 0.7) && close(m.fnr(), 0.3));
+        assert!(close(m.fpr(), 0.1) && close(m.accuracy(), 1.0 - 0.15));
+        // The paper's Table 3, Qnet_d: e = 5.12% gives its overall TPR 94.8, TNR 98.3,
+        // FPR 1.70 and accuracy 97.4 (and Table 2's overall F1 0.949).
+        let e = 0.0512f64;
+        assert!(((1.0 - e / 3.0) * 100.0 - 98.3).abs() < 0.05 && (e / 3.0 * 100.0 - 1.70).abs() < 0.01);
+        assert!(((1.0 - e / 2.0) * 100.0 - 97.4).abs() < 0.05);
     }
 
     #[test]

@@ -155,6 +155,13 @@ fn a_report_folder_resumes_training_where_it_stopped() {
     assert_eq!(third.seeds[0].models[0].decisions, second.seeds[0].models[0].decisions);
     let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
     assert!(md.contains("no (checkpoints complete)"));
+
+    // Other training data must not reuse these models.
+    p.data_seed += 1;
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let other = report(&args);
+    assert!(!other.status.success());
+    assert!(String::from_utf8_lossy(&other.stderr).contains("holds models trained on other data"));
 }
 
 #[test]

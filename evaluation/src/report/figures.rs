@@ -158,7 +158,7 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
         series: bars,
         range: (0.0, 1.0),
     };
-    write(out, "f1-per-action.png", &chart.render(), "Table 2 as bars: F1 per action and overall (macro average) of each model's greedy action, fused and per stream, and of the random policy.", &mut figs.plots)?;
+    write(out, "f1-per-action.png", &chart.render(), "Table 2 as bars: F1 per action and overall (micro average, as the paper) of each model's greedy action, fused and per stream, and of the random policy.", &mut figs.plots)?;
 
     write(
         out,

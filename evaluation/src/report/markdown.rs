@@ -2,8 +2,8 @@
 //! side, the settings, seeds and durations, and the figures.
 //!
 //! Every cell is `ours (paper)`; with several seeds ours is `mean ± sd`.
-//! "Overall" is the macro average over the four actions, each counting the
-//! same; the paper does not say how it averaged.
+//! "Overall" is the micro average, the one the paper's overall cells fit
+//! (`crate::confusion`); the macro average is an extra row.
 
 use super::figures::Figures;
 use super::paper_values as paper;
@@ -21,8 +21,13 @@ fn num(m: Option<MeanSd>, digits: usize) -> String {
     }
 }
 
+/// `m` times `k` (mean and spread).
+fn scaled(m: MeanSd, k: f64) -> MeanSd {
+    MeanSd { mean: m.mean * k, sd: m.sd.map(|s| s * k), n: m.n }
+}
+
 fn pct(m: Option<MeanSd>) -> String {
-    num(m.map(|m| MeanSd { mean: 100.0 * m.mean, sd: m.sd.map(|s| 100.0 * s), n: m.n }), 1)
+    num(m.map(|m| scaled(m, 100.0)), 1)
 }
 
 fn duration(seconds: f64) -> String {
@@ -113,8 +118,13 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
             p.episodes as usize * p.replays_per_episode * p.minibuffer_size
         );
     }
-    let _ = writeln!(md, "Every cell is `ours (paper)`; with several seeds ours is the mean ± one standard deviation over training seeds. \
-        \"Overall\" is the macro average over the four actions (each action counts the same); the paper does not say how it averaged.\n");
+    let _ = writeln!(
+        md,
+        "Every cell is `ours (paper)`; with several seeds ours is the mean ± one standard deviation over training seeds \
+         (a seed where a value is undefined, e.g. a handshake ratio without attempts, is left out of it). \
+         \"Overall\" is the micro average: the four one-vs-rest tables added together. The paper does not name its average, \
+         but its overall cells are the micro average of its rows (Table 3: FPR = FNR / 3). The macro average is an extra row.\n"
+    );
 
     // What it shows, computed from the numbers below.
     let _ = writeln!(md, "## What it shows\n");
@@ -136,15 +146,20 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
         diff(im, rand, 3)
     );
     let (lim, ld, lr) = (reward("qnet_im"), reward("qnet_d"), reward("random"));
+    let per600 = |m: Option<MeanSd>| num(m.map(|m| scaled(m, 600.0 / live_steps.max(1) as f64)), 1);
     let _ = writeln!(
         md,
-        "- Live reward over {live_steps} steps ({} steps in each of {}): Qnet_im {}, Qnet_d {}, random {}. \
-         Qnet_im − random = {}, Qnet_im − Qnet_d = {}. The paper, over 600 steps: Qnet 66, random 17.",
+        "- Live reward over {live_steps} steps ({} steps in each of {}): Qnet_im {}, Qnet_d {}, random {}; \
+         per 600 steps, the paper's count, {}, {} and {}. Qnet_im − random = {}, Qnet_im − Qnet_d = {}. \
+         The paper, over 600 steps: Qnet 66, random 17.",
         p.live_steps_per_scene,
         r.live_scenes.join(", "),
         num(lim, 1),
         num(ld, 1),
         num(lr, 1),
+        per600(lim),
+        per600(ld),
+        per600(lr),
         diff(lim, lr, 1),
         diff(lim, ld, 1)
     );
@@ -315,9 +330,12 @@ fn table2(md: &mut String, c: &Columns) {
         })
         .collect();
     let _ = writeln!(md, "| handshake ratio (live) | {} |", ratio.join(" | "));
+    let macro_f1: Vec<String> =
+        paper::F1_COLUMNS.iter().map(|(m, mode)| num(c.decision(m, mode, |d| d.macro_average.f1), 3)).collect();
+    let _ = writeln!(md, "| macro average (no paper value) | {} |", macro_f1.join(" | "));
     let weighted: Vec<String> =
         paper::F1_COLUMNS.iter().map(|(m, mode)| num(c.decision(m, mode, |d| d.weighted_f1), 3)).collect();
-    let _ = writeln!(md, "| overall, support-weighted (no paper value) | {} |\n", weighted.join(" | "));
+    let _ = writeln!(md, "| support-weighted average (no paper value) | {} |\n", weighted.join(" | "));
 }
 
 fn table3(md: &mut String, c: &Columns) {
@@ -340,6 +358,17 @@ fn table3(md: &mut String, c: &Columns) {
         }
         let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
     }
+    let mut cells = Vec::new();
+    for model in ["qnet_d", "qnet_im"] {
+        for k in 0..5 {
+            let v = c.decision(model, "G-D", |d| {
+                let m = d.macro_average;
+                [m.tpr, m.tnr, m.fpr, m.fnr, m.accuracy][k]
+            });
+            cells.push(format!("{} (-)", pct(v)));
+        }
+    }
+    let _ = writeln!(md, "| macro average (no paper value) | {} |", cells.join(" | "));
     md.push('\n');
 }
 

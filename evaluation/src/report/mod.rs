@@ -32,7 +32,7 @@ use hri_common::model::Pnet;
 use hri_common::reward::{RewardMode, RewardTable};
 use hri_common::{Action, Step};
 use hri_learner::backend::{BackendChoice, LearnerBackend};
-use hri_learner::checkpoint::{episode_dir, latest_dir, PNET_FILE, QNET_FILE};
+use hri_learner::checkpoint::{episode_dir, PNET_FILE, QNET_FILE};
 use hri_learner::offline::{save_progress, start_trainer};
 use hri_learner::replay_memory::{InMemoryReplay, ReplayMemory};
 use results::{DecisionResult, Durations, ModelResult, RandomResult, ReportResults, SeedResult, SourceSummary};
@@ -84,6 +84,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let span = info_span!("report", profile = %profile.name);
     let _enter = span.enter();
     std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
+    check_training_data(run)?;
     let profile_path = run.out.join("profile.toml");
     std::fs::write(&profile_path, profile.to_toml()).map_err(io(&profile_path))?;
     let specs = models();
@@ -130,7 +131,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let mut seeds = Vec::new();
     for &seed in &profile.seeds {
         let ctx = EvalContext { run, seed, scenes: &scenes, test: &test_steps, labels: &test_labels };
-        let reference = load_pnet(&final_file(&model_dir(&run.out, "qnet_im", seed), PNET_FILE)?)?;
+        let reference = load_pnet(&final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?)?;
         let mut results = Vec::new();
         for spec in &specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
@@ -157,7 +158,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     progress.stage("writing figures and REPORT.md");
     let first = profile.seeds[0];
     let decisions = greedy_decisions(
-        &load_qnet(&final_file(&model_dir(&run.out, "qnet_im", first), QNET_FILE)?)?.0,
+        &load_qnet(&final_file(&model_dir(&run.out, "qnet_im", first), profile.episodes, QNET_FILE)?)?.0,
         &test_steps,
         first,
     )?;
@@ -170,6 +171,43 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     std::fs::write(&md_path, markdown::render(&results, &figures)).map_err(io(&md_path))?;
     info!(report = %md_path.display(), total_s = format!("{:.0}", results.durations.total), "report written");
     Ok(results)
+}
+
+/// What a folder's models were trained on. Resuming checks the training
+/// settings (`TrainConfig`) but those do not name the data, so this file does.
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct TrainingData {
+    frame_size: usize,
+    train_steps_per_scene: usize,
+    data_seed: u64,
+    train_data: Vec<PathBuf>,
+}
+
+/// Refuses to reuse a report folder whose models were trained on other data
+/// (another data seed, recording length or dataset); records the data otherwise.
+fn check_training_data(run: &ReportRun) -> Result<()> {
+    let p = &run.profile;
+    let now = TrainingData {
+        frame_size: p.frame_size,
+        train_steps_per_scene: p.train_steps_per_scene,
+        data_seed: p.data_seed,
+        train_data: run.train_data.clone(),
+    };
+    let path = run.out.join("training-data.json");
+    if path.exists() {
+        let text = std::fs::read(&path).map_err(io(&path))?;
+        let before: TrainingData = serde_json::from_slice(&text)
+            .map_err(|e| EvalError::Config(format!("{} is not readable: {e}", path.display())))?;
+        if before != now {
+            return Err(EvalError::Config(format!(
+                "{} holds models trained on other data ({before:?}); this run asks for {now:?}: choose another --out",
+                run.out.display()
+            )));
+        }
+        return Ok(());
+    }
+    let json = serde_json::to_vec_pretty(&now).map_err(|e| EvalError::Config(e.to_string()))?;
+    std::fs::write(&path, json).map_err(io(&path))
 }
 
 /// Replay memory M holding every training step, each source its own stream.
@@ -215,11 +253,18 @@ fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: &InMemoryRe
     Ok((if trained > 0 { t.elapsed().as_secs_f64() } else { 0.0 }, backend))
 }
 
-/// `file` in the newest checkpoint of `dir`, or an error saying it is missing.
-fn final_file(dir: &Path, file: &str) -> Result<PathBuf> {
-    let latest = latest_dir(dir)?
-        .ok_or_else(|| EvalError::Config(format!("{} holds no checkpoint to evaluate", dir.display())))?;
-    Ok(latest.join(file))
+/// `file` in the checkpoint of episode `episodes` (the profile's last) in
+/// `dir`: a folder trained further by an earlier run is evaluated where this
+/// profile stops, not at its newest checkpoint.
+fn final_file(dir: &Path, episodes: u64, file: &str) -> Result<PathBuf> {
+    let ckpt = episode_dir(dir, episodes);
+    if !ckpt.join(file).exists() {
+        return Err(EvalError::Config(format!(
+            "{} has no checkpoint of episode {episodes} to evaluate",
+            dir.display()
+        )));
+    }
+    Ok(ckpt.join(file))
 }
 
 /// What every evaluation at one seed shares.
@@ -255,10 +300,10 @@ impl EvalContext<'_> {
     fn evaluate_model(&self, spec: &ModelSpec, reference: &Pnet) -> Result<ModelResult> {
         let p = &self.run.profile;
         let dir = model_dir(&self.run.out, &spec.name, self.seed);
-        let latest = latest_dir(&dir)?
-            .ok_or_else(|| EvalError::Config(format!("{} holds no checkpoint to evaluate", dir.display())))?;
-        let ckpt = hri_learner::checkpoint::load_checkpoint(&latest)?;
-        let (qnet, version) = load_qnet(&latest.join(QNET_FILE))?;
+        let last = final_file(&dir, p.episodes, QNET_FILE)?;
+        let last = last.parent().expect("a checkpoint file is in a folder");
+        let ckpt = hri_learner::checkpoint::load_checkpoint(last)?;
+        let (qnet, version) = load_qnet(&last.join(QNET_FILE))?;
         let decisions = greedy_decisions(&qnet, self.test, self.seed)?;
         let decisions = GreedyMode::ALL
             .iter()
@@ -267,7 +312,7 @@ impl EvalContext<'_> {
             .collect();
         let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
         let pnet_test =
-            if intrinsic { Some(pnet_accuracy(&load_pnet(&latest.join(PNET_FILE))?, self.test)?) } else { None };
+            if intrinsic { Some(pnet_accuracy(&load_pnet(&last.join(PNET_FILE))?, self.test)?) } else { None };
         let mut policy = QnetPolicy::new(qnet, version, 0.0, self.seed);
         let live = self.live(&mut policy, reference)?;
 

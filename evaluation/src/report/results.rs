@@ -48,8 +48,11 @@ pub struct DecisionResult {
     pub confusion: Confusion,
     /// W, LTH, H, HS.
     pub per_action: [ActionMetrics; NUM_ACTIONS],
-    /// "Overall": each metric's mean over the four actions (macro average).
+    /// "Overall" as the paper computes it: the micro average (the four
+    /// one-vs-rest tables added together; see `crate::confusion`).
     pub overall: ActionMetrics,
+    /// Each metric's mean over the four actions (no paper value).
+    pub macro_average: ActionMetrics,
     /// F1 averaged with each action weighted by how often it is the label.
     pub weighted_f1: Option<f64>,
     /// The share of states where the chosen action is the label.
@@ -66,7 +69,8 @@ impl DecisionResult {
         DecisionResult {
             mode: mode.to_string(),
             per_action: Action::ALL.map(|a| ActionMetrics::of(&confusion.one_vs_rest(a))),
-            overall: ActionMetrics {
+            overall: ActionMetrics::of(&confusion.micro()),
+            macro_average: ActionMetrics {
                 f1: m(OneVsRest::f1),
                 tpr: m(OneVsRest::tpr),
                 tnr: m(OneVsRest::tnr),
@@ -249,7 +253,10 @@ mod tests {
         assert!((d.per_action[0].f1.unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(d.per_action[3].f1, Some(0.0));
         assert_eq!((d.per_action[1].f1, d.per_action[2].f1), (None, None));
-        assert!((d.overall.f1.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert!((d.macro_average.f1.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        // Micro: 2 right of 4, so F1 = TPR = 0.5 and FPR = 0.5 / 3.
+        assert_eq!((d.overall.f1, d.overall.tpr), (Some(0.5), Some(0.5)));
+        assert!((d.overall.fpr.unwrap() - 0.5 / 3.0).abs() < 1e-12);
         assert!((d.weighted_f1.unwrap() - 1.0 / 3.0).abs() < 1e-12);
     }
 }

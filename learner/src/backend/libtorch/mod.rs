@@ -115,7 +115,20 @@ impl TchBackend {
     }
 
     fn frames(&self, states: &[&State], depth: bool) -> Result<Tensor> {
-        let size = states[0].frame_size;
+        let size = self.qnet.frame_size;
+        // candle's nets refuse other sizes (`ConvTrunk::check_input`); libtorch would run
+        // sizes that give the same FC1 input (100-108 all end at 1x1), so check here.
+        if states.is_empty() {
+            return Err(LearnerError::Replay("an empty minibatch".into()));
+        }
+        if let Some(s) = states.iter().find(|s| {
+            s.frame_size != size || s.gray.len() != State::plane_len(size) || s.depth.len() != State::plane_len(size)
+        }) {
+            return Err(LearnerError::Replay(format!(
+                "a state of {}x{} frames in a minibatch for nets of {size}x{size}",
+                s.frame_size, s.frame_size
+            )));
+        }
         let mut bytes = Vec::with_capacity(states.len() * State::plane_len(size));
         for s in states {
             bytes.extend_from_slice(if depth { &s.depth } else { &s.gray });
