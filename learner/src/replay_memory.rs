@@ -36,6 +36,21 @@ pub struct Transition {
     pub next_state: Option<Arc<State>>,
 }
 
+impl Transition {
+    /// The state a backend evaluates the target net on: s(t+1), or for a
+    /// terminal transition (whose target ignores it) its own state, so that
+    /// every row of a minibatch has a state of the right size.
+    pub fn target_input(&self) -> Result<&State> {
+        match (&self.next_state, self.terminal) {
+            (Some(next), _) => Ok(next.as_ref()),
+            (None, true) => Ok(self.state.as_ref()),
+            (None, false) => {
+                Err(LearnerError::Replay(format!("transition {:?} is not terminal but has no next state", self.key)))
+            }
+        }
+    }
+}
+
 /// Anything the learning phase can sample minibuffers from.
 pub trait ReplayMemory {
     /// Transitions that can be sampled now.

@@ -129,13 +129,18 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     // Evaluation, from the checkpoints.
     let t = Instant::now();
     let mut seeds = Vec::new();
+    // Qnet_im's fused decisions at the first seed, for the decision sheets.
+    let mut sheet_decisions = Vec::new();
     for &seed in &profile.seeds {
         let ctx = EvalContext { run, seed, scenes: &scenes, test: &test_steps, labels: &test_labels };
         let reference = load_pnet(&final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?)?;
         let mut results = Vec::new();
         for spec in &specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
-            let mut r = ctx.evaluate_model(spec, &reference)?;
+            let (mut r, fused) = ctx.evaluate_model(spec, &reference)?;
+            if spec.name == "qnet_im" && seed == profile.seeds[0] {
+                sheet_decisions = fused;
+            }
             r.train_seconds = train_seconds.get(&(spec.name.clone(), seed)).copied().unwrap_or(0.0);
             results.push(r);
         }
@@ -156,13 +161,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         durations: Durations { data: data_seconds, training, evaluation, total: 0.0 },
     };
     progress.stage("writing figures and REPORT.md");
-    let first = profile.seeds[0];
-    let decisions = greedy_decisions(
-        &load_qnet(&final_file(&model_dir(&run.out, "qnet_im", first), profile.episodes, QNET_FILE)?)?.0,
-        &test_steps,
-        first,
-    )?;
-    let figures = figures::write_figures(&run.out, &results, &test_steps, &decisions[0])?;
+    let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;
     results.durations.total = started.elapsed().as_secs_f64();
     let json = serde_json::to_vec_pretty(&results).map_err(|e| EvalError::Config(format!("results.json: {e}")))?;
     let json_path = run.out.join("results.json");
@@ -297,19 +296,22 @@ impl EvalContext<'_> {
             .collect()
     }
 
-    fn evaluate_model(&self, spec: &ModelSpec, reference: &Pnet) -> Result<ModelResult> {
+    /// The model's results, and its fused (G-D) decision on each test state.
+    fn evaluate_model(&self, spec: &ModelSpec, reference: &Pnet) -> Result<(ModelResult, Vec<Action>)> {
         let p = &self.run.profile;
         let dir = model_dir(&self.run.out, &spec.name, self.seed);
         let last = final_file(&dir, p.episodes, QNET_FILE)?;
         let last = last.parent().expect("a checkpoint file is in a folder");
         let ckpt = hri_learner::checkpoint::load_checkpoint(last)?;
         let (qnet, version) = load_qnet(&last.join(QNET_FILE))?;
-        let decisions = greedy_decisions(&qnet, self.test, self.seed)?;
+        let chosen = greedy_decisions(&qnet, self.test, self.seed)?;
         let decisions = GreedyMode::ALL
             .iter()
-            .zip(decisions)
-            .map(|(mode, chosen)| DecisionResult::new(mode.label(), confusion(self.labels, &chosen)))
+            .zip(&chosen)
+            .map(|(mode, chosen)| DecisionResult::new(mode.label(), confusion(self.labels, chosen)))
             .collect();
+        // GreedyMode::ALL starts with the fused mode.
+        let [fused, _, _] = chosen;
         let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
         let pnet_test =
             if intrinsic { Some(pnet_accuracy(&load_pnet(&last.join(PNET_FILE))?, self.test)?) } else { None };
@@ -334,7 +336,7 @@ impl EvalContext<'_> {
                 live_reward_per_episode.push(total);
             }
         }
-        Ok(ModelResult {
+        let result = ModelResult {
             model: spec.name.clone(),
             train_seconds: 0.0,
             history: ckpt.history,
@@ -343,7 +345,8 @@ impl EvalContext<'_> {
             decisions,
             live,
             live_reward_per_episode,
-        })
+        };
+        Ok((result, fused))
     }
 
     fn evaluate_random(&self, reference: &Pnet) -> Result<RandomResult> {

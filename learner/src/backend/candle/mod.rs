@@ -88,18 +88,7 @@ impl LearnerBackend for CandleBackend {
 
     fn upload(&self, transitions: &[&Transition]) -> Result<CandleBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
-        let next = transitions
-            .iter()
-            .map(|t| match (&t.next_state, t.terminal) {
-                (Some(next), _) => Ok(next.as_ref()),
-                // A terminal target ignores s(t+1): any state of the right size will do.
-                (None, true) => Ok(t.state.as_ref()),
-                (None, false) => Err(crate::error::LearnerError::Replay(format!(
-                    "transition {:?} is not terminal but has no next state",
-                    t.key
-                ))),
-            })
-            .collect::<Result<Vec<&State>>>()?;
+        let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;
         let actions: Vec<_> = transitions.iter().map(|t| t.action).collect();
         let idx: Vec<u32> = actions.iter().map(|a| a.index() as u32).collect();
         let events: Vec<f32> = transitions.iter().flat_map(|t| t.events.as_array()).collect();

@@ -167,16 +167,7 @@ impl LearnerBackend for TchBackend {
 
     fn upload(&self, transitions: &[&Transition]) -> Result<TchBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
-        let next = transitions
-            .iter()
-            .map(|t| match (&t.next_state, t.terminal) {
-                (Some(next), _) => Ok(next.as_ref()),
-                (None, true) => Ok(t.state.as_ref()),
-                (None, false) => {
-                    Err(LearnerError::Replay(format!("transition {:?} is not terminal but has no next state", t.key)))
-                }
-            })
-            .collect::<Result<Vec<&State>>>()?;
+        let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;
         let n = transitions.len() as i64;
         let idx: Vec<i64> = transitions.iter().map(|t| t.action.index() as i64).collect();
         let mut one_hot = vec![0f32; transitions.len() * NUM_ACTIONS];
