@@ -19,10 +19,10 @@ echo "== $(date -u +%FT%TZ) on $(nproc) cores: $(grep -m1 'model name' /proc/cpu
 echo "-- candle"
 cargo bench -q -p hri-learner --bench training_step -- --frame-size "$size" --minibatches "$minibatches"
 if env_line="$(HRI_TORCH_VENV="$venv" bash scripts/setup-libtorch.sh --env)" && eval "$env_line"; then
-  echo "-- tch"
+  echo "-- tch, NCHW (HRI_TCH_CHANNELS_LAST=0)"
+  HRI_TCH_CHANNELS_LAST=0 cargo bench -q -p hri-learner --features tch --bench training_step -- --frame-size "$size" --minibatches "$minibatches" --backend tch
+  echo "-- tch, channels-last (its CPU default)"
   cargo bench -q -p hri-learner --features tch --bench training_step -- --frame-size "$size" --minibatches "$minibatches" --backend tch
-  echo "-- tch, HRI_TCH_CHANNELS_LAST=1"
-  HRI_TCH_CHANNELS_LAST=1 cargo bench -q -p hri-learner --features tch --bench training_step -- --frame-size "$size" --minibatches "$minibatches" --backend tch
 else
   echo "-- tch: skipped (no torch 2.13.0 venv at $venv)"
 fi

@@ -27,6 +27,11 @@ pub struct EpisodeStats {
     /// Which actions the replayed transitions had, W..HS.
     pub action_counts: [u64; NUM_ACTIONS],
     pub seconds: f64,
+    /// The backend that ran the phase (`candle-cpu`, `tch-cpu-channels-last`, ...);
+    /// a model resumed on another backend has several. `None` in histories
+    /// written before this field existed.
+    #[serde(default)]
+    pub backend: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -111,6 +116,7 @@ impl StatsAccumulator {
             reward_histogram: self.rewards,
             action_counts: self.actions,
             seconds,
+            backend: None,
         }
     }
 }

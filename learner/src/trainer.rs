@@ -106,7 +106,8 @@ impl<B: LearnerBackend> Trainer<B> {
             debug!("target nets synced");
         }
         self.progress.episodes_done = episode;
-        let stats = acc.finish(episode, started.elapsed().as_secs_f64());
+        let mut stats = acc.finish(episode, started.elapsed().as_secs_f64());
+        stats.backend = Some(self.backend.name().to_string());
         info!(
             transitions = stats.transitions,
             pnet_loss = ?stats.pnet_loss,

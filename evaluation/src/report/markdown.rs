@@ -11,6 +11,7 @@ use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
 use crate::protocol::Study;
 use hri_common::{Action, NUM_ACTIONS};
+use hri_learner::stats::EpisodeStats;
 use std::fmt::Write;
 
 fn num(m: Option<MeanSd>, digits: usize) -> String {
@@ -94,7 +95,7 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
     let _ = writeln!(md, "# The paper's evaluation, reproduced on the simulated public place\n");
     let _ = writeln!(
         md,
-        "Profile `{}`: {}x{} frames, {} episodes of {} x {} transition updates per model, training seeds {}, data seed {}, backend `{}`. \
+        "Profile `{}`: {}x{} frames, {} episodes of {} x {} transition updates per model, training seeds {}, data seed {}, backend of this run `{}` (each model's in Training). \
          Took {} (data {}, training {}, evaluation {}).\n",
         p.name,
         p.frame_size,
@@ -466,9 +467,30 @@ fn study(md: &mut String, c: &Columns, study: Study, title: &str) {
     md.push('\n');
 }
 
+/// Which backend trained which episodes, e.g. `candle-cpu 1-5, tch-cpu 6-14`.
+fn backend_runs(history: &[EpisodeStats]) -> String {
+    let mut runs: Vec<(String, u64, u64)> = Vec::new();
+    for h in history {
+        let name = h.backend.clone().unwrap_or_else(|| "not recorded".into());
+        match runs.last_mut() {
+            Some((last, _, to)) if *last == name => *to = h.episode,
+            _ => runs.push((name, h.episode, h.episode)),
+        }
+    }
+    let runs: Vec<String> = runs
+        .into_iter()
+        .map(|(name, from, to)| if from == to { format!("{name} {from}") } else { format!("{name} {from}-{to}") })
+        .collect();
+    if runs.is_empty() {
+        "-".into()
+    } else {
+        runs.join(", ")
+    }
+}
+
 fn training(md: &mut String, r: &ReportResults) {
     let _ = writeln!(md, "## Training\n");
-    let _ = writeln!(md, "| model | seed | episodes | transition updates | trained in this run | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(6));
+    let _ = writeln!(md, "| model | seed | episodes | transition updates | training time, all episodes | trained in this run | backend (episodes) | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(8));
     for s in &r.seeds {
         for m in &s.models {
             let last = m.history.last();
@@ -484,17 +506,53 @@ fn training(md: &mut String, r: &ReportResults) {
             });
             let trained =
                 if m.train_seconds > 0.0 { duration(m.train_seconds) } else { "no (checkpoints complete)".into() };
+            let all_episodes: f64 = m.history.iter().map(|h| h.seconds).sum();
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 m.model,
                 s.seed,
                 m.history.len(),
                 transitions,
+                duration(all_episodes),
                 trained,
+                backend_runs(&m.history),
                 summary
             );
         }
     }
     md.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::backend_runs;
+    use hri_learner::stats::EpisodeStats;
+
+    #[test]
+    fn backend_runs_name_each_backend_with_its_episodes() {
+        let episode = |e: u64, backend: Option<&str>| EpisodeStats {
+            episode: e,
+            minibatches: 1,
+            transitions: 25,
+            pnet_loss: None,
+            pnet_accuracy_all: None,
+            pnet_accuracy_per_event: None,
+            mean_abs_td_error: [0.0; 2],
+            mean_max_q: [0.0; 2],
+            mean_reward: 0.0,
+            reward_histogram: Vec::new(),
+            action_counts: [0; 4],
+            seconds: 1.0,
+            backend: backend.map(str::to_string),
+        };
+        let history = vec![
+            episode(1, None),
+            episode(2, Some("candle-cpu")),
+            episode(3, Some("candle-cpu")),
+            episode(4, Some("tch-cpu-channels-last")),
+        ];
+        assert_eq!(backend_runs(&history), "not recorded 1, candle-cpu 2-3, tch-cpu-channels-last 4");
+        assert_eq!(backend_runs(&[]), "-");
+    }
 }

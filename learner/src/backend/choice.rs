@@ -179,7 +179,7 @@ mod tests {
         assert!(AnyBackend::new(&gpu, 100, 0).err().unwrap().to_string().contains("CPU only"));
         let tch = BackendChoice { kind: BackendKind::Tch, device: "cpu".into() };
         match AnyBackend::new(&tch, 100, 0) {
-            Ok(b) => assert!(HAS_TCH && b.name() == "tch-cpu"),
+            Ok(b) => assert!(HAS_TCH && b.name().starts_with("tch-cpu"), "{}", b.name()),
             Err(e) => assert!(!HAS_TCH && e.to_string().contains("--features tch"), "{e}"),
         }
     }

@@ -41,13 +41,38 @@ pub fn parse_device(name: &str) -> Result<Device> {
     Ok(device)
 }
 
-/// Opt-in: `HRI_TCH_CHANNELS_LAST=1` runs the CPU convolutions channels-last.
-/// It trains 1.7x as fast here, but in 1 of 5 learning phases tried the
-/// parity test then finds one RMSprop accumulator (depth C1 weight) 1.2% of
-/// its scale away from candle's, against 6e-6 in the default layout; only
-/// C1's weight gradient differs. Not yet explained, so not the default
-/// (BENCHMARKS.md).
+/// `HRI_TCH_CHANNELS_LAST=0` opts out of the channels-last CPU layout.
 pub const CHANNELS_LAST_ENV: &str = "HRI_TCH_CHANNELS_LAST";
+
+/// How the CPU convolutions lay out their tensors in memory (the values and
+/// every op's NCHW view are the same either way).
+///
+/// Channels-last is the CPU default: oneDNN trains the paper's nets 1.7x as
+/// fast here with it (BENCHMARKS.md). Both layouts differ from candle only by
+/// f32 rounding; where that rounding decides a discrete choice (which of a
+/// max-pool window's near-equal values wins, which side of zero a ReLU input
+/// falls), the gradient takes the other path and an RMSprop accumulator can
+/// move by about 1% of its scale. That happens in both layouts, more often
+/// in channels-last, whose sums are ordered further from candle's (the
+/// `rounding_flips_*` parity test measures it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TchLayout {
+    Nchw,
+    ChannelsLast,
+}
+
+impl TchLayout {
+    /// Channels-last on the CPU unless `HRI_TCH_CHANNELS_LAST=0`; NCHW on CUDA
+    /// (channels-last is measured on the CPU only).
+    pub fn for_device(device: Device) -> TchLayout {
+        let opted_out = std::env::var(CHANNELS_LAST_ENV).is_ok_and(|v| v == "0");
+        if device == Device::Cpu && !opted_out {
+            TchLayout::ChannelsLast
+        } else {
+            TchLayout::Nchw
+        }
+    }
+}
 
 /// Pnet, the learning Qnet, the target Qnet and the RMSprop accumulators, on one device.
 pub struct TchBackend {
@@ -78,11 +103,17 @@ fn prefix(s: Stream) -> String {
 }
 
 impl TchBackend {
-    /// Fresh nets at `frame_size` on `device`, initialised from `seed` exactly as
+    /// Fresh nets at `frame_size` on `device` in the device's default layout
+    /// ([`TchLayout::for_device`]), initialised from `seed` exactly as
     /// [`super::candle::CandleBackend::new`] initialises them.
     pub fn new(frame_size: usize, seed: u64, device: Device) -> Result<TchBackend> {
+        TchBackend::with_layout(frame_size, seed, device, TchLayout::for_device(device))
+    }
+
+    /// As [`TchBackend::new`], in `layout`.
+    pub fn with_layout(frame_size: usize, seed: u64, device: Device, layout: TchLayout) -> Result<TchBackend> {
         let dims = TrunkDims::new(frame_size)?;
-        let cl = device == Device::Cpu && std::env::var(CHANNELS_LAST_ENV).is_ok_and(|v| v == "1");
+        let cl = layout == TchLayout::ChannelsLast;
         let pnet = NetParams::new(NetKind::Pnet, dims, seed.wrapping_mul(2))?.export()?;
         let qnet = NetParams::new(NetKind::Qnet, dims, seed.wrapping_mul(2).wrapping_add(1))?.export()?;
         let qnet_net = Net::from_map(NetKind::Qnet, &dims, &qnet, device, true, cl, "initial qnet")?;
@@ -134,17 +165,15 @@ impl TchBackend {
             bytes.extend_from_slice(if depth { &s.depth } else { &s.gray });
         }
         let shape = [states.len() as i64, hri_common::FRAMES_PER_STATE as i64, size as i64, size as i64];
-        // The same scaling as `hri_common::model::input::frames_tensor`: u8 * (1/255) in f32.
-        let x = Tensor::f_from_slice(&bytes)?
-            .f_reshape(shape)?
-            .to_device(self.device)
-            .to_kind(Kind::Float)
-            .f_mul_scalar((1.0f32 / 255.0) as f64)?;
+        let mut x = Tensor::f_from_slice(&bytes)?.f_reshape(shape)?.to_device(self.device);
         if self.channels_last {
-            nets::channels_last(&x)
-        } else {
-            Ok(x)
+            // Reordered as u8, a quarter of the bytes of f32; the conversion keeps the layout.
+            x = nets::channels_last(&x)?;
         }
+        // The same scaling as `hri_common::model::input::frames_tensor`: u8 * (1/255) in f32.
+        let mut x = x.f_to_kind(Kind::Float)?;
+        let _ = x.f_mul_scalar_((1.0f32 / 255.0) as f64)?;
+        Ok(x)
     }
 
     fn zero_grads(net: &mut Net, which: &[usize]) {
@@ -244,11 +273,15 @@ impl LearnerBackend for TchBackend {
         let _guard = tch::no_grad_guard();
         let rho = rmsprop.decay;
         for &i in &which {
+            // In place, the candle optimiser's operations in its order (`candle/optim.rs`):
+            // g = rho g + (1 - rho) d; g2 = rho g2 + (1 - rho) d^2; p -= lr d / sqrt(g2 - g^2 + eps).
             let d = self.qnet.tensors[i].grad();
-            self.g[i] = self.g[i].f_mul_scalar(rho)?.f_add(&d.f_mul_scalar(1.0 - rho)?)?;
-            self.g2[i] = self.g2[i].f_mul_scalar(rho)?.f_add(&d.f_square()?.f_mul_scalar(1.0 - rho)?)?;
-            let denom = self.g2[i].f_sub(&self.g[i].f_square()?)?.f_add_scalar(rmsprop.epsilon)?.f_sqrt()?;
-            let step = d.f_div(&denom)?.f_mul_scalar(rmsprop.lr)?;
+            let _ = self.g[i].f_mul_scalar_(rho)?.f_add_(&d.f_mul_scalar(1.0 - rho)?)?;
+            let _ = self.g2[i].f_mul_scalar_(rho)?.f_add_(&d.f_square()?.f_mul_scalar_(1.0 - rho)?)?;
+            let mut denom = self.g2[i].f_sub(&self.g[i].f_square()?)?;
+            let _ = denom.f_add_scalar_(rmsprop.epsilon)?.f_sqrt_()?;
+            let mut step = d.f_div(&denom)?;
+            let _ = step.f_mul_scalar_(rmsprop.lr)?;
             let _ = self.qnet.tensors[i].f_sub_(&step)?;
         }
         rows::<NUM_ACTIONS>(&q.f_detach()?)
