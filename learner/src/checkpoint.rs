@@ -182,10 +182,12 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
         }
         Ok(tensors)
     };
-    if t.history.len() as u64 != t.progress.episodes_done {
+    let mut history = t.history;
+    fill_recorded_backends(dir, &mut history);
+    if history.len() as u64 != t.progress.episodes_done {
         return Err(bad(
             &trainer_path,
-            format!("holds {} episode statistics for {} episodes done", t.history.len(), t.progress.episodes_done),
+            format!("holds {} episode statistics for {} episodes done", history.len(), t.progress.episodes_done),
         ));
     }
     let opt_path = dir.join(OPTIMISER_FILE);
@@ -204,6 +206,49 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
         backend: t.backend,
         progress: t.progress,
         config: t.config,
-        history: t.history,
+        history,
     })
+}
+
+/// Histories written before `EpisodeStats::backend` existed name no backend.
+/// Every episode's checkpoint is kept and names the backend that wrote it,
+/// right after training that episode, so the gap is filled from the sibling
+/// folders of `dir`; an entry stays `None` where that folder is gone.
+fn fill_recorded_backends(dir: &Path, history: &mut [EpisodeStats]) {
+    #[derive(Deserialize)]
+    struct WrittenBy {
+        backend: String,
+    }
+    let Some(checkpoints) = dir.parent() else { return };
+    for h in history.iter_mut().filter(|h| h.backend.is_none()) {
+        let path = checkpoints.join(episode_name(h.episode)).join(TRAINER_FILE);
+        let written_by = std::fs::read(&path).ok().and_then(|b| serde_json::from_slice::<WrittenBy>(&b).ok());
+        h.backend = written_by.map(|w| w.backend);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episode(e: u64, backend: Option<&str>) -> EpisodeStats {
+        EpisodeStats { backend: backend.map(str::to_string), ..EpisodeStats::blank(e) }
+    }
+
+    #[test]
+    fn histories_without_backends_take_them_from_each_episodes_checkpoint() {
+        let out = tempfile::tempdir().unwrap();
+        for (e, backend) in [(1, "candle-cpu"), (2, "candle-cpu"), (3, "tch-cpu-channels-last")] {
+            let dir = episode_dir(out.path(), e);
+            std::fs::create_dir_all(&dir).unwrap();
+            let trainer = serde_json::json!({ "format": FORMAT, "backend": backend, "history": [] });
+            std::fs::write(dir.join(TRAINER_FILE), trainer.to_string()).unwrap();
+        }
+        std::fs::remove_file(episode_dir(out.path(), 2).join(TRAINER_FILE)).unwrap();
+        let mut history = vec![episode(1, None), episode(2, None), episode(3, None), episode(4, Some("tch-cuda"))];
+        fill_recorded_backends(&episode_dir(out.path(), 4), &mut history);
+        let names: Vec<Option<&str>> = history.iter().map(|h| h.backend.as_deref()).collect();
+        // Episode 2's checkpoint is gone, so it stays unknown; a recorded name is kept.
+        assert_eq!(names, [Some("candle-cpu"), None, Some("tch-cpu-channels-last"), Some("tch-cuda")]);
+    }
 }

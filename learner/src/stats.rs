@@ -34,6 +34,14 @@ pub struct EpisodeStats {
     pub backend: Option<String>,
 }
 
+impl EpisodeStats {
+    /// An episode that replayed nothing: where tests and tools that write a
+    /// history by hand start from.
+    pub fn blank(episode: u64) -> EpisodeStats {
+        StatsAccumulator::default().finish(episode, 0.0)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RewardCount {
     pub reward: f32,

@@ -532,19 +532,8 @@ mod tests {
     #[test]
     fn backend_runs_name_each_backend_with_its_episodes() {
         let episode = |e: u64, backend: Option<&str>| EpisodeStats {
-            episode: e,
-            minibatches: 1,
-            transitions: 25,
-            pnet_loss: None,
-            pnet_accuracy_all: None,
-            pnet_accuracy_per_event: None,
-            mean_abs_td_error: [0.0; 2],
-            mean_max_q: [0.0; 2],
-            mean_reward: 0.0,
-            reward_histogram: Vec::new(),
-            action_counts: [0; 4],
-            seconds: 1.0,
             backend: backend.map(str::to_string),
+            ..EpisodeStats::blank(e)
         };
         let history = vec![
             episode(1, None),

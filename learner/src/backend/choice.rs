@@ -179,8 +179,38 @@ mod tests {
         assert!(AnyBackend::new(&gpu, 100, 0).err().unwrap().to_string().contains("CPU only"));
         let tch = BackendChoice { kind: BackendKind::Tch, device: "cpu".into() };
         match AnyBackend::new(&tch, 100, 0) {
-            Ok(b) => assert!(HAS_TCH && b.name().starts_with("tch-cpu"), "{}", b.name()),
+            Ok(b) => assert!(HAS_TCH && b.name() == expected_tch_cpu_name(), "{}", b.name()),
             Err(e) => assert!(!HAS_TCH && e.to_string().contains("--features tch"), "{e}"),
+        }
+    }
+
+    /// The name of a tch CPU backend in the layout this process's environment picks.
+    fn expected_tch_cpu_name() -> &'static str {
+        #[cfg(feature = "tch")]
+        {
+            use super::super::libtorch::TchLayout;
+            match TchLayout::for_device(tch::Device::Cpu) {
+                TchLayout::ChannelsLast => "tch-cpu-channels-last",
+                TchLayout::Nchw => "tch-cpu",
+            }
+        }
+        #[cfg(not(feature = "tch"))]
+        "no tch in this build"
+    }
+
+    #[cfg(feature = "tch")]
+    #[test]
+    fn tch_devices_are_parsed_and_a_missing_gpu_is_named() {
+        let on =
+            |device: &str| AnyBackend::new(&BackendChoice { kind: BackendKind::Tch, device: device.into() }, 100, 0);
+        assert!(on("gpu0").err().unwrap().to_string().contains("use cpu, cuda or cuda:N"));
+        let gpus = tch::Cuda::device_count();
+        match on(&format!("cuda:{gpus}")) {
+            Err(e) => assert!(e.to_string().contains(&format!("sees {gpus} CUDA device(s)")), "{e}"),
+            Ok(_) => panic!("cuda:{gpus} is past the last of {gpus} devices"),
+        }
+        if gpus > 0 {
+            assert_eq!(on("cuda").unwrap().name(), "tch-cuda");
         }
     }
 }

@@ -47,13 +47,13 @@ pub const CHANNELS_LAST_ENV: &str = "HRI_TCH_CHANNELS_LAST";
 /// How the CPU convolutions lay out their tensors in memory (the values and
 /// every op's NCHW view are the same either way).
 ///
-/// Channels-last is the CPU default: oneDNN trains the paper's nets 1.7x as
-/// fast here with it (BENCHMARKS.md). Both layouts differ from candle only by
-/// f32 rounding; where that rounding decides a discrete choice (which of a
+/// Channels-last is the CPU default: oneDNN trains the paper's nets 1.7-1.8x
+/// as fast here with it (BENCHMARKS.md). Both layouts differ from candle only
+/// by f32 rounding; where that rounding decides a discrete choice (which of a
 /// max-pool window's near-equal values wins, which side of zero a ReLU input
 /// falls), the gradient takes the other path and an RMSprop accumulator can
-/// move by about 1% of its scale. That happens in both layouts, more often
-/// in channels-last, whose sums are ordered further from candle's (the
+/// move by up to a tenth of its scale. That happens in both layouts, more
+/// often in channels-last, whose sums are ordered further from candle's (the
 /// `rounding_flips_*` parity test measures it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TchLayout {
@@ -63,13 +63,28 @@ pub enum TchLayout {
 
 impl TchLayout {
     /// Channels-last on the CPU unless `HRI_TCH_CHANNELS_LAST=0`; NCHW on CUDA
-    /// (channels-last is measured on the CPU only).
+    /// (channels-last is measured on the CPU only). Other values are warned
+    /// about and leave the default.
     pub fn for_device(device: Device) -> TchLayout {
-        let opted_out = std::env::var(CHANNELS_LAST_ENV).is_ok_and(|v| v == "0");
-        if device == Device::Cpu && !opted_out {
-            TchLayout::ChannelsLast
-        } else {
+        let value = std::env::var(CHANNELS_LAST_ENV).ok();
+        let opted_out = match value.as_deref() {
+            None | Some("1") => false,
+            Some("0") => true,
+            Some(other) => {
+                tracing::warn!(value = other, "{CHANNELS_LAST_ENV} takes 0 (NCHW) or 1 (channels-last); ignored");
+                false
+            }
+        };
+        if device != Device::Cpu {
+            if value.is_some() {
+                tracing::warn!("{CHANNELS_LAST_ENV} applies to the CPU only; CUDA runs NCHW");
+            }
+            return TchLayout::Nchw;
+        }
+        if opted_out {
             TchLayout::Nchw
+        } else {
+            TchLayout::ChannelsLast
         }
     }
 }
@@ -327,7 +342,9 @@ impl LearnerBackend for TchBackend {
                     });
                 }
                 let dims: Vec<i64> = t.shape.iter().map(|&d| d as i64).collect();
-                slot[i] = Tensor::f_from_slice(&t.data)?.f_reshape(dims.as_slice())?.to_device(self.device);
+                let imported = Tensor::f_from_slice(&t.data)?.f_reshape(dims.as_slice())?.to_device(self.device);
+                // In the layout of the weight it follows (`zeros_like` gives fresh ones that layout).
+                slot[i] = if self.channels_last { nets::channels_last(&imported)? } else { imported };
             }
         }
         Ok(())

@@ -88,8 +88,8 @@ impl Net {
 }
 
 /// A 4-D tensor with the same values laid out channels-last (NHWC in memory,
-/// NCHW to every op): oneDNN's CPU convolutions run this layout about 1.7x as
-/// fast here (BENCHMARKS.md). Other tensors are returned as they are.
+/// NCHW to every op): oneDNN's CPU convolutions train about 1.7-1.8x as
+/// fast in this layout here (BENCHMARKS.md). Other tensors are returned as they are.
 /// In-place updates keep the layout.
 pub fn channels_last(t: &Tensor) -> Result<Tensor> {
     if t.dim() != 4 {

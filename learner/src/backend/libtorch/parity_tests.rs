@@ -4,17 +4,20 @@
 //!
 //! Tolerances: the tests allow 1e-4 (the bar) for outputs and
 //! weights, absolute, and 1e-4 of each RMSprop accumulator's largest value.
-//! Measured here at 100x100 (they print it with `--nocapture`): outputs
-//! within 6e-8, weights after two learning phases within 1.5e-8,
-//! accumulators within 5.6e-6 of their scale. Both are f32 with differently
-//! ordered sums (im2col + gemm against oneDNN), so bits are not expected to match.
+//! Measured here at 100x100 in both layouts (they print it with
+//! `--nocapture`): outputs within 6e-8; on the phase test's stream, weights
+//! after two learning phases within 1.5e-8 and accumulators within 5.3e-6 of
+//! their scale. Both are f32 with differently ordered sums (im2col + gemm
+//! against oneDNN), so bits are not expected to match.
 //!
 //! Rounding can also decide a discrete choice: which of two near-equal values
 //! in a max-pool window wins, or on which side of zero a ReLU input falls.
-//! The gradient then takes the other path, and an accumulator moves by about
-//! 1% of its scale. That depends on the data, so the phase test uses a replay
-//! stream without such a flip in either layout, and `rounding_flips_are_rare_and_bounded`
-//! sweeps several streams with the bounds a flip stays within.
+//! The gradient then takes the other path, and an accumulator moves by up to
+//! a tenth of its scale (measured worst 9.7e-2). That depends on the data, so
+//! the phase test uses a replay stream without such a flip in either layout,
+//! and `rounding_flips_are_rare_and_bounded` sweeps several streams with the
+//! bounds a flip stayed within. libtorch runs 2 threads in every test, as on
+//! the 2-core machine they were measured on: the thread count orders its sums.
 
 use super::{TchBackend, TchLayout};
 use crate::backend::candle::CandleBackend;
@@ -26,7 +29,7 @@ use hri_common::model::{Stream, TensorMap};
 use hri_common::{Action, Events, State, Step};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tch::Device;
+use tch::{Device, Tensor};
 
 const SIZE: usize = 100;
 
@@ -95,6 +98,24 @@ fn check_states(candle: &BackendState, tch: &BackendState, what: &str) {
 
 const LAYOUTS: [TchLayout; 2] = [TchLayout::Nchw, TchLayout::ChannelsLast];
 
+/// A `[N, C, H, W]` tensor stored NHWC (channels vary fastest).
+fn is_channels_last(t: &Tensor) -> bool {
+    let (stride, size) = (t.stride(), t.size());
+    stride[1] == 1 && stride[3] == size[1]
+}
+
+/// Checks that `layout` is the one the tensors are stored in.
+fn assert_layout(layout: TchLayout, tensors: &[(&str, &Tensor)]) {
+    for (name, t) in tensors {
+        assert_eq!(
+            is_channels_last(t),
+            layout == TchLayout::ChannelsLast,
+            "{layout:?}: {name} has strides {:?}",
+            t.stride()
+        );
+    }
+}
+
 #[test]
 fn one_seed_gives_the_same_initial_weights_and_outputs() {
     for layout in LAYOUTS {
@@ -104,6 +125,7 @@ fn one_seed_gives_the_same_initial_weights_and_outputs() {
 }
 
 fn same_initial_weights_and_outputs(layout: TchLayout) {
+    tch::set_num_threads(2);
     let candle = CandleBackend::new(SIZE, 7).unwrap();
     let mut tch = TchBackend::with_layout(SIZE, 7, Device::Cpu, layout).unwrap();
     assert_eq!(candle.export_state().unwrap(), tch.export_state().unwrap());
@@ -112,6 +134,15 @@ fn same_initial_weights_and_outputs(layout: TchLayout) {
     let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
     let refs: Vec<&Transition> = batch.iter().collect();
     let (cb, tb) = (candle.upload(&refs).unwrap(), tch.upload(&refs).unwrap());
+    assert_layout(
+        layout,
+        &[
+            ("the gray frames", &tb.gray),
+            ("the next depth frames", &tb.next_depth),
+            ("Pnet's C1 weight", tch.pnet.get("c1.weight")),
+            ("the target's depth C3 weight", tch.target.get("depth.c3.weight")),
+        ],
+    );
     let d = max_abs_diff(&flat(&candle.pnet_predict(&cb).unwrap()), &flat(&tch.pnet_predict(&tb).unwrap()));
     eprintln!("Pnet probabilities: largest difference {d:.2e}");
     assert!(d <= 1e-4, "Pnet probabilities differ by {d}");
@@ -140,10 +171,16 @@ fn twin_trainers(
     memory_seed: u64,
     config_seed: u64,
 ) -> (Trainer<CandleBackend>, Trainer<TchBackend>, InMemoryReplay) {
+    tch::set_num_threads(2);
     // Both start from a candle backend's state: the tch one imports it (cross-loading).
     let candle = CandleBackend::new(SIZE, 3).unwrap();
     let mut tch = TchBackend::with_layout(SIZE, 99, Device::Cpu, layout).unwrap();
     tch.import_state(&candle.export_state().unwrap(), "candle state").unwrap();
+    let c1 = tch.qnet.names.iter().position(|n| n == "gray.c1.weight").unwrap();
+    assert_layout(
+        layout,
+        &[("imported gray C1 weight", tch.qnet.get("gray.c1.weight")), ("its imported accumulator", &tch.g2[c1])],
+    );
     let memory = InMemoryReplay::from_steps(steps(60, memory_seed)).unwrap();
     let config = TrainConfig {
         frame_size: SIZE,
@@ -188,10 +225,10 @@ fn a_learning_phase_from_the_same_weights_gives_the_same_weights() {
 
 /// Over several replay streams and minibatch orders, in both layouts: every
 /// phase replays the same transitions with the same rewards and Pnet loss;
-/// every weight stays within 1e-3 of candle's (a flip moves one step of one
-/// weight, about lr = 2.5e-4, where a wrong gradient moves every step); and
-/// not every stream is past the 1e-4 bars, as a systematic error would put
-/// them all. Prints the largest differences.
+/// every weight stays within 1e-3 of candle's and every accumulator within
+/// 0.2 of its scale (a flip changes one sample's share of a step, where a
+/// wrong gradient changes every step); and not every stream is past the 1e-4
+/// bars, as a systematic error would put them all. Prints the largest differences.
 /// Measured here (12 streams x 2 phases, `HRI_PARITY_SWEEP=full`): NCHW had 2 of
 /// 12 streams past 1e-4 on an accumulator (worst 1.1e-3 of its scale), channels-last 5
 /// (worst 9.7e-2, weights 3.6e-4); one of them was checked to be a max-pool
@@ -217,6 +254,7 @@ fn rounding_flips_are_rare_and_bounded() {
                     "{what}: qnet {dw:.2e} ({wname}), pnet {dp:.2e} ({pname}), optimiser {dg:.2e} of scale ({gname})"
                 );
                 assert!(dw <= 1e-3 && dp <= 1e-3, "{what}: weights differ by {dw} ({wname}) / {dp} ({pname})");
+                assert!(dg <= 0.2, "{what}: accumulator {gname} differs by {dg} of its scale");
                 worst_optimiser = worst_optimiser.max(dg);
             }
             beyond += usize::from(worst_optimiser > 1e-4);
