@@ -52,19 +52,44 @@ pub fn preset_scenes() -> Result<Vec<SceneConfig>> {
 /// `steps` random-policy steps of each preset scene.
 pub fn simulate(frame_size: usize, steps: usize, data_seed: u64, purpose: Purpose) -> Result<Vec<SceneSteps>> {
     let mut out = Vec::new();
+    simulate_each(frame_size, steps, data_seed, purpose, |scene| {
+        out.push(scene);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// As [`simulate`], handing each scene's steps to `visit` as soon as they are
+/// recorded, so that a caller that only summarises holds one scene at a time.
+pub fn simulate_each(
+    frame_size: usize,
+    steps: usize,
+    data_seed: u64,
+    purpose: Purpose,
+    mut visit: impl FnMut(SceneSteps) -> Result<()>,
+) -> Result<()> {
     for (k, scene) in preset_scenes()?.into_iter().enumerate() {
         let seed = scene_seed(data_seed, purpose, k);
         let mut env = SimEnvironment::new(scene.clone(), frame_size, seed);
         let (steps, _) = collect(&mut env, &mut RandomPolicy::new(seed), steps)?;
         info!(scene = %scene.name, steps = steps.len(), seed, ?purpose, "simulated");
-        out.push(SceneSteps { source: format!("simulated {} (seed {seed})", scene.name), steps });
+        visit(SceneSteps { source: format!("simulated {} (seed {seed})", scene.name), steps })?;
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Every step of each dataset folder, refusing frames of another size.
 pub fn read_datasets(dirs: &[PathBuf], frame_size: usize) -> Result<Vec<SceneSteps>> {
     let mut out = Vec::new();
+    read_each(dirs, frame_size, |dataset| {
+        out.push(dataset);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// As [`read_datasets`], handing each folder's steps to `visit` as soon as they are read.
+pub fn read_each(dirs: &[PathBuf], frame_size: usize, mut visit: impl FnMut(SceneSteps) -> Result<()>) -> Result<()> {
     for dir in dirs {
         let reader = DatasetReader::open(dir)?;
         let found = reader.manifest().frame_size;
@@ -79,7 +104,7 @@ pub fn read_datasets(dirs: &[PathBuf], frame_size: usize) -> Result<Vec<SceneSte
         }
         let steps = reader.read_all()?;
         info!(dataset = %dir.display(), steps = steps.len(), "read");
-        out.push(SceneSteps { source: dir.display().to_string(), steps });
+        visit(SceneSteps { source: dir.display().to_string(), steps })?;
     }
-    Ok(out)
+    Ok(())
 }

@@ -148,13 +148,31 @@ fn a_report_folder_resumes_training_where_it_stopped() {
         assert_eq!(b.history.len(), 2, "{}", b.model);
         assert_eq!(a.history[0], b.history[0], "{}: the first episode is kept, not retrained", b.model);
     }
-    // Nothing left to train: the report is rebuilt from the checkpoints alone.
-    ok(&report(&args));
+    // Each episode names the backend that trained it.
+    for m in &second.seeds[0].models {
+        assert!(m.history.iter().all(|h| h.backend.as_deref() == Some("candle-cpu")), "{}", m.model);
+    }
+    // Nothing left to train: the report is rebuilt from the checkpoints alone,
+    // and the training data is only summarised, not held.
+    let stderr = ok(&report(&args));
+    assert!(stderr.contains("the training data is summarised, not kept"), "{stderr}");
     let third = read_results(&out);
     assert!(third.seeds[0].models.iter().all(|m| m.train_seconds == 0.0));
     assert_eq!(third.seeds[0].models[0].decisions, second.seeds[0].models[0].decisions);
+    assert_eq!(third.train_data, second.train_data, "the same summary, scene by scene");
     let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
     assert!(md.contains("no (checkpoints complete)"));
+
+    // A subset of the protocol: only those models are evaluated, and REPORT.md says so.
+    let mut partial = args.to_vec();
+    partial.extend(["--models", "qnet_im,qnet_d"]);
+    ok(&report(&partial));
+    let fourth = read_results(&out);
+    let names: Vec<&str> = fourth.seeds[0].models.iter().map(|m| m.model.as_str()).collect();
+    assert_eq!(names, ["qnet_im", "qnet_d"]);
+    assert_eq!(fourth.seeds[0].models[1].decisions, second.seeds[0].models[1].decisions);
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(md.contains("**A partial run**") && md.contains("Left out: strict, kind"), "{md}");
 
     // Other training data must not reuse these models.
     p.data_seed += 1;
@@ -169,6 +187,12 @@ fn bad_input_gets_a_clear_error() {
     let out = report(&["--profile", "nope", "--out", "/nonexistent/x"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("neither `quick` nor `paper`"));
+    for (models, error) in [("qnet_im,nope", "no model \"nope\" in the protocol"), ("qnet_d", "must include qnet_im")] {
+        let out = report(&["--profile", "quick", "--out", "/nonexistent/x", "--models", models]);
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(error), "--models {models}: {stderr}");
+    }
 
     // A test set without evaluator labels cannot score decisions.
     let dir = tempfile::tempdir().unwrap();

@@ -35,6 +35,10 @@ struct Cli {
     /// Training device: cpu, or cuda / cuda:N with `--backend tch`.
     #[arg(long, default_value = "cpu")]
     device: String,
+    /// Only these of the protocol's models (e.g. `--models qnet_im,qnet_d`; qnet_im is required,
+    /// its Pnet scores the live runs); the report leaves the others' cells empty.
+    #[arg(long, value_delimiter = ',')]
+    models: Vec<String>,
     /// Print the profile's settings as TOML and exit.
     #[arg(long)]
     print_profile: bool,
@@ -62,8 +66,14 @@ fn run(cli: Cli) -> Result<()> {
         return Ok(());
     }
     let backend = BackendChoice { kind: cli.backend.parse()?, device: cli.device };
-    let run =
-        ReportRun { profile, out: cli.out.clone(), train_data: cli.train_data, test_data: cli.test_data, backend };
+    let run = ReportRun {
+        profile,
+        out: cli.out.clone(),
+        train_data: cli.train_data,
+        test_data: cli.test_data,
+        backend,
+        models: cli.models,
+    };
     let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
     println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());
     Ok(())

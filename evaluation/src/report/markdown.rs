@@ -111,6 +111,18 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
         duration(r.durations.training),
         duration(r.durations.evaluation),
     );
+    let protocol = crate::protocol::models();
+    if r.models.len() < protocol.len() {
+        let left_out: Vec<&str> =
+            protocol.iter().filter(|m| r.spec(&m.name).is_none()).map(|m| m.name.as_str()).collect();
+        let _ = writeln!(
+            md,
+            "**A partial run** (`--models`): {} of the protocol's {} models. Left out: {}; their cells are empty.\n",
+            r.models.len(),
+            protocol.len(),
+            left_out.join(", ")
+        );
+    }
     if p.name == "quick" {
         let _ = writeln!(
             md,

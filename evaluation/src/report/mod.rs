@@ -51,6 +51,8 @@ pub struct ReportRun {
     pub test_data: Vec<PathBuf>,
     /// What the models train with (evaluation always runs the candle nets on the CPU).
     pub backend: BackendChoice,
+    /// The protocol's models to run, by name; empty for all of them.
+    pub models: Vec<String>,
 }
 
 /// Counts the report's stages so that progress lines say how far it is.
@@ -81,36 +83,30 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let started = Instant::now();
     let profile = &run.profile;
     profile.validate()?;
+    let specs = select_models(&run.models)?;
     let span = info_span!("report", profile = %profile.name);
     let _enter = span.enter();
     std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
     check_training_data(run)?;
     let profile_path = run.out.join("profile.toml");
     std::fs::write(&profile_path, profile.to_toml()).map_err(io(&profile_path))?;
-    let specs = models();
     let mut progress = Progress { done: 0, of: 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1, started };
 
     // The data every model trains and is tested on.
     progress.stage("recording the training data and the test set");
     let t = Instant::now();
-    let train = if run.train_data.is_empty() {
-        data::simulate(profile.frame_size, profile.train_steps_per_scene, profile.data_seed, Purpose::Train)?
-    } else {
-        data::read_datasets(&run.train_data, profile.frame_size)?
-    };
+    let (train_summary, memory) = training_data(run, &specs)?;
     let test = if run.test_data.is_empty() {
         data::simulate(profile.frame_size, profile.test_steps_per_scene, profile.data_seed, Purpose::Test)?
     } else {
         data::read_datasets(&run.test_data, profile.frame_size)?
     };
-    let train_summary: Vec<SourceSummary> = train.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
     let test_summary: Vec<SourceSummary> = test.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
     let test_steps: Vec<Step> = test.into_iter().flat_map(|s| s.steps).collect();
     let test_labels = labels(&test_steps)?;
-    let memory = replay_of(train)?;
     let scenes = data::preset_scenes()?;
     let data_seconds = t.elapsed().as_secs_f64();
-    info!(train = memory.len(), sampleable = memory.sampleable(), test = test_steps.len(), "data ready");
+    info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
 
     // Training: every model at every seed, resuming what earlier runs left.
     let t = Instant::now();
@@ -119,7 +115,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     for &seed in &profile.seeds {
         for spec in &specs {
             progress.stage(&format!("training {} (seed {seed})", spec.name));
-            let (secs, name) = train_model(run, spec, seed, &memory)?;
+            let (secs, name) = train_model(run, spec, seed, memory.as_ref())?;
             train_seconds.insert((spec.name.clone(), seed), secs);
             backend = name;
         }
@@ -209,6 +205,57 @@ fn check_training_data(run: &ReportRun) -> Result<()> {
     std::fs::write(&path, json).map_err(io(&path))
 }
 
+/// The protocol's models named in `names` (all for none), in protocol order.
+/// Qnet_im is always among them: its final Pnet scores every live run.
+fn select_models(names: &[String]) -> Result<Vec<ModelSpec>> {
+    let all = models();
+    if names.is_empty() {
+        return Ok(all);
+    }
+    let known: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
+    if let Some(unknown) = names.iter().find(|n| !known.contains(&n.as_str())) {
+        return Err(EvalError::Config(format!("no model {unknown:?} in the protocol; it has {}", known.join(", "))));
+    }
+    if !names.iter().any(|n| n == "qnet_im") {
+        return Err(EvalError::Config(
+            "the models must include qnet_im: its final Pnet scores every live run (Figure 5's counting)".into(),
+        ));
+    }
+    Ok(all.into_iter().filter(|m| names.contains(&m.name)).collect())
+}
+
+/// The training data's summary and, when some selected model still has
+/// episodes to train, the replay memory holding it. When every one is
+/// complete (an evaluation-only run), the data is summarised one scene or
+/// folder at a time and not kept: at 198x198 it is about 10 GB.
+fn training_data(run: &ReportRun, specs: &[ModelSpec]) -> Result<(Vec<SourceSummary>, Option<InMemoryReplay>)> {
+    let p = &run.profile;
+    let complete =
+        |spec: &ModelSpec, seed: u64| final_file(&model_dir(&run.out, &spec.name, seed), p.episodes, QNET_FILE).is_ok();
+    let needed = p.seeds.iter().any(|&seed| specs.iter().any(|spec| !complete(spec, seed)));
+    let mut summary = Vec::new();
+    let mut kept = Vec::new();
+    let mut visit = |scene: SceneSteps| -> Result<()> {
+        summary.push(SourceSummary::of(&scene.source, &scene.steps));
+        if needed {
+            kept.push(scene);
+        }
+        Ok(())
+    };
+    if run.train_data.is_empty() {
+        data::simulate_each(p.frame_size, p.train_steps_per_scene, p.data_seed, Purpose::Train, &mut visit)?;
+    } else {
+        data::read_each(&run.train_data, p.frame_size, &mut visit)?;
+    }
+    if !needed {
+        info!("every selected model is trained: the training data is summarised, not kept");
+        return Ok((summary, None));
+    }
+    let memory = replay_of(kept)?;
+    info!(train = memory.len(), sampleable = memory.sampleable(), "replay memory ready");
+    Ok((summary, Some(memory)))
+}
+
 /// Replay memory M holding every training step, each source its own stream.
 fn replay_of(train: Vec<SceneSteps>) -> Result<InMemoryReplay> {
     let total: usize = train.iter().map(|s| s.steps.len()).sum();
@@ -223,7 +270,7 @@ fn replay_of(train: Vec<SceneSteps>) -> Result<InMemoryReplay> {
 
 /// Trains `spec` at `seed` until the profile's episodes are done (resuming
 /// its checkpoints); returns the seconds it took and the backend's name.
-fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: &InMemoryReplay) -> Result<(f64, String)> {
+fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: Option<&InMemoryReplay>) -> Result<(f64, String)> {
     let _span = info_span!("train", model = %spec.name, seed).entered();
     let dir = model_dir(&run.out, &spec.name, seed);
     let config = run.profile.train_config(spec, seed);
@@ -236,6 +283,10 @@ fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: &InMemoryRe
     let mut trained = 0;
     while trainer.progress().episodes_done < run.profile.episodes {
         trained += 1;
+        // `training_data` keeps the memory whenever a selected model is incomplete.
+        let memory = memory.ok_or_else(|| {
+            EvalError::Config(format!("{} has episodes to train but no replay memory was kept", spec.name))
+        })?;
         let stats = trainer.learning_phase(memory)?;
         info!(
             episode = stats.episode,
