@@ -386,6 +386,12 @@ impl EvalContext<'_> {
                 };
                 live_reward_per_episode.push(total);
             }
+            // At 198x198 this loop is most of a model's evaluation (14 test-set and live runs).
+            if spec.name == "qnet_im" || (main && p.live_every_episode) {
+                let pnet = pnet_test_per_episode.last().map_or("-".into(), |a| format!("{:.3}", a.all));
+                let reward = live_reward_per_episode.last().map_or("-".into(), |r| format!("{r:.1}"));
+                info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
+            }
         }
         let result = ModelResult {
             model: spec.name.clone(),
