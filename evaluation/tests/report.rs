@@ -173,6 +173,11 @@ fn a_report_folder_resumes_training_where_it_stopped() {
     assert_eq!(fourth.seeds[0].models[1].decisions, second.seeds[0].models[1].decisions);
     let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
     assert!(md.contains("**A partial run**") && md.contains("Left out: strict, kind"), "{md}");
+    let mut partial = args.to_vec();
+    partial.extend(["--models", "qnet_im"]);
+    ok(&report(&partial));
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(!md.contains("| qnet_d |") && !md.contains("| Qnet_d |"), "no Figure 5 row for a model left out:\n{md}");
 
     // Other training data must not reuse these models.
     p.data_seed += 1;

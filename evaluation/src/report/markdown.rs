@@ -398,6 +398,9 @@ fn figure5(md: &mut String, c: &Columns) {
         " --- |".repeat(scenes.len() + 5)
     );
     for m in ["qnet_im", "qnet_d", "random"] {
+        if m != "random" && r.spec(m).is_none() {
+            continue; // left out of a partial run (`--models`)
+        }
         let per_scene: Vec<String> = (0..scenes.len())
             .map(|k| {
                 let v = if m == "random" {
