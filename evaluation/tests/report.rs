@@ -3,6 +3,7 @@
 //! and clear errors for bad input.
 
 use hri_common::dataset::DatasetWriter;
+use hri_common::model::weights::load_weights;
 use hri_common::reward::RewardMode;
 use hri_common::{Action, Events, State, Step};
 use hri_evaluation::protocol::{models, Profile};
@@ -52,6 +53,15 @@ fn check_png(path: &Path) {
     assert!(info.width > 100 && info.height > 100, "{}: {}x{}", path.display(), info.width, info.height);
 }
 
+fn final_pnet(out: &Path, model: &str, seed: u64, episodes: u64) -> std::path::PathBuf {
+    out.join("models")
+        .join(model)
+        .join(format!("seed-{seed}"))
+        .join("checkpoints")
+        .join(format!("episode-{episodes:04}"))
+        .join("pnet.safetensors")
+}
+
 #[test]
 fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
     let dir = tempfile::tempdir().unwrap();
@@ -92,6 +102,22 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
             }
         }
         let im = s.model("qnet_im").unwrap();
+        // One Pnet per seed: the other intrinsic models replay Qnet_im's tape in
+        // every episode and end with its Pnet, the same bits as training it again.
+        assert!(im.history.iter().all(|h| h.pnet_tape.is_none()), "Qnet_im trains its own Pnet");
+        // Compared as tensors: the files' metadata order varies (safetensors takes a HashMap).
+        let im_pnet = load_weights(&final_pnet(&out, "qnet_im", s.seed, p.episodes)).unwrap();
+        for spec in models().iter().filter(|m| m.name != "qnet_im" && matches!(m.reward, RewardMode::Intrinsic { .. }))
+        {
+            let m = s.model(&spec.name).unwrap();
+            for (h, own) in m.history.iter().zip(&im.history) {
+                assert_eq!(h.pnet_tape.as_deref(), Some("qnet_im"), "{} episode {}", spec.name, h.episode);
+                assert_eq!((h.pnet_loss, h.pnet_accuracy_all), (own.pnet_loss, own.pnet_accuracy_all), "{}", spec.name);
+            }
+            let pnet = load_weights(&final_pnet(&out, &spec.name, s.seed, p.episodes)).unwrap();
+            assert!(pnet == im_pnet, "{}: its final Pnet is Qnet_im's", spec.name);
+            assert_eq!(m.pnet_test, im.pnet_test, "{}", spec.name);
+        }
         assert_eq!(im.pnet_test_per_episode.len() as u64, p.episodes);
         assert_eq!(im.live_reward_per_episode.len() as u64, p.episodes);
         check_decisions("random", &s.random.decisions, test_steps);
@@ -148,10 +174,13 @@ fn a_report_folder_resumes_training_where_it_stopped() {
         assert_eq!(b.history.len(), 2, "{}", b.model);
         assert_eq!(a.history[0], b.history[0], "{}: the first episode is kept, not retrained", b.model);
     }
-    // Each episode names the backend that trained it.
+    // Each episode names the backend that trained it; resumed models go on
+    // replaying Qnet_im's Pnet tape of the new episode.
     for m in &second.seeds[0].models {
         assert!(m.history.iter().all(|h| h.backend.as_deref() == Some("candle-cpu")), "{}", m.model);
     }
+    let strict = second.seeds[0].model("strict").unwrap();
+    assert!(strict.history.iter().all(|h| h.pnet_tape.as_deref() == Some("qnet_im")), "{:?}", strict.history);
     // Nothing left to train: the report is rebuilt from the checkpoints alone,
     // and the training data is only summarised, not held.
     let stderr = ok(&report(&args));

@@ -6,6 +6,7 @@
 //!   optimiser steps, weight import/export), and the candle backend;
 //! - [`trainer`]: Algorithm 1's learning phase, written once over any backend;
 //! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
+//! - [`pnet_tape`]: one episode of Pnet's training, replayed by models that differ only in the reward table;
 //! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder;
 //! - [`live`]: the fleet's learner, episodic mode, over the replay service;
 //! - [`replay_service`]: the fleet's replay service (store, durable log, Zenoh front).
@@ -19,6 +20,7 @@ pub mod config;
 pub mod error;
 pub mod live;
 pub mod offline;
+pub mod pnet_tape;
 pub mod replay_memory;
 pub mod replay_service;
 pub mod stats;

@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 /// Identifies a step: its stream (one robot of the fleet; 0 for a dataset),
 /// its episode, and its index in the episode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub struct StepKey {
     pub stream: u32,
     pub episode: u32,

@@ -32,6 +32,11 @@ pub struct EpisodeStats {
     /// written before this field existed.
     #[serde(default)]
     pub backend: Option<String>,
+    /// Where Pnet's outputs of this episode were replayed from
+    /// ([`crate::pnet_tape`]), as the caller names the recorder; `None` when
+    /// the model trained its own Pnet (or none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pnet_tape: Option<String>,
 }
 
 impl EpisodeStats {
@@ -125,6 +130,7 @@ impl StatsAccumulator {
             action_counts: self.actions,
             seconds,
             backend: None,
+            pnet_tape: None,
         }
     }
 }

@@ -8,6 +8,11 @@
 //! the direct reward); for each Qnet stream, Bellman targets from the target
 //! net and one RMSprop step. After every C episodes the target nets are synced.
 //!
+//! A model that differs from another only in its reward table trains the same
+//! Pnet; [`Trainer::learning_phase_recording`] keeps what Pnet did and
+//! [`Trainer::learning_phase_replaying`] takes it instead of training Pnet
+//! again ([`crate::pnet_tape`] says why that is exact and what is checked).
+//!
 //! Randomness: episode e's sampling uses a ChaCha stream seeded by (seed, e),
 //! so a run resumed from a checkpoint at an episode boundary draws exactly what
 //! the uninterrupted run would have drawn.
@@ -15,10 +20,11 @@
 use crate::backend::LearnerBackend;
 use crate::bellman::bellman_targets;
 use crate::config::TrainConfig;
-use crate::error::Result;
+use crate::error::{LearnerError, Result};
+use crate::pnet_tape::{fingerprint, outcomes_digest, pnet_settings, PnetTape, TapedMinibatch};
 use crate::replay_memory::{ReplayMemory, Transition};
 use crate::stats::{EpisodeStats, StatsAccumulator};
-use hri_common::model::Stream;
+use hri_common::model::{Stream, TensorMap};
 use hri_common::reward::{direct_reward, RewardMode};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -81,17 +87,100 @@ impl<B: LearnerBackend> Trainer<B> {
 
     /// Runs one episode's learning phase on `memory` and returns its statistics.
     pub fn learning_phase<R: ReplayMemory + ?Sized>(&mut self, memory: &R) -> Result<EpisodeStats> {
+        Ok(self.phase(memory, PnetSource::Own { record: false })?.0)
+    }
+
+    /// [`Trainer::learning_phase`], also returning the episode's [`PnetTape`]
+    /// for models that differ from this one only in the reward table.
+    pub fn learning_phase_recording<R: ReplayMemory + ?Sized>(
+        &mut self,
+        memory: &R,
+    ) -> Result<(EpisodeStats, PnetTape)> {
+        if pnet_settings(&self.config).is_none() {
+            return Err(LearnerError::Config("a model with the direct reward trains no Pnet to record".into()));
+        }
+        let (stats, tape) = self.phase(memory, PnetSource::Own { record: true })?;
+        Ok((stats, tape.expect("a recording phase returns its tape")))
+    }
+
+    /// The learning phase with Pnet's outputs taken from `tape` instead of
+    /// computed; Pnet's weights end as `pnet_after` (the recorder's after the
+    /// episode). Refused, before anything is stepped, unless the tape is this
+    /// very episode's Pnet training ([`PnetTape::applies_to`], [`PnetTape::check_plan`]).
+    /// `source` names the recorder in the statistics.
+    pub fn learning_phase_replaying<R: ReplayMemory + ?Sized>(
+        &mut self,
+        memory: &R,
+        tape: &PnetTape,
+        pnet_after: &TensorMap,
+        source: &str,
+    ) -> Result<EpisodeStats> {
         let episode = self.progress.episodes_done + 1;
-        let span = info_span!("learning_phase", episode, backend = self.backend.name());
+        let now = fingerprint(&self.backend.export_state()?.pnet);
+        tape.applies_to(&self.config, self.backend.name(), episode, now)
+            .map_err(|why| LearnerError::Config(format!("the Pnet tape of {source} does not apply: {why}")))?;
+        if fingerprint(pnet_after) != tape.pnet_after {
+            return Err(LearnerError::Config(format!(
+                "the Pnet weights given with {source}'s tape are not the ones it ended with"
+            )));
+        }
+        let (mut stats, _) = self.phase(memory, PnetSource::Tape(tape))?;
+        let mut state = self.backend.export_state()?;
+        state.pnet = pnet_after.clone();
+        self.backend.import_state(&state, source)?;
+        stats.pnet_tape = Some(source.to_string());
+        Ok(stats)
+    }
+
+    fn phase<R: ReplayMemory + ?Sized>(
+        &mut self,
+        memory: &R,
+        source: PnetSource<'_>,
+    ) -> Result<(EpisodeStats, Option<PnetTape>)> {
+        let episode = self.progress.episodes_done + 1;
+        let taped = matches!(source, PnetSource::Tape(_));
+        let span = info_span!("learning_phase", episode, backend = self.backend.name(), pnet_taped = taped);
         let _enter = span.enter();
         let started = Instant::now();
+        // Every minibuffer and minibatch order is drawn first (the same draws,
+        // in the same order, as drawing each before its replay), so that a tape
+        // is checked against the whole episode before anything is stepped.
         let mut rng = episode_rng(self.config.seed, episode);
-        let mut acc = StatsAccumulator::default();
-        for replay in 1..=self.config.replays_per_episode {
+        let mut replays = Vec::with_capacity(self.config.replays_per_episode);
+        for _ in 0..self.config.replays_per_episode {
             let buffer = memory.sample_minibuffer(self.config.minibuffer_size, &mut rng)?;
-            for chunk in minibatch_plan(buffer.len(), self.config.minibatch_size, &mut rng) {
+            let plan = minibatch_plan(buffer.len(), self.config.minibatch_size, &mut rng);
+            replays.push((buffer, plan));
+        }
+        let mut recording = match source {
+            PnetSource::Own { record: true } => Some(PnetTape::new(
+                self.backend.name(),
+                pnet_settings(&self.config).expect("checked by learning_phase_recording"),
+                episode,
+                fingerprint(&self.backend.export_state()?.pnet),
+            )),
+            _ => None,
+        };
+        let mut tape_entries = match source {
+            PnetSource::Tape(tape) => {
+                let plan: Vec<Vec<&Transition>> = replays
+                    .iter()
+                    .flat_map(|(buffer, plan)| plan.iter().map(|c| c.iter().map(|&i| &buffer[i]).collect()))
+                    .collect();
+                tape.check_plan(&plan)?;
+                Some(tape.minibatches.iter())
+            }
+            PnetSource::Own { .. } => None,
+        };
+        let mut acc = StatsAccumulator::default();
+        for (replay, (buffer, plan)) in (1..).zip(&replays) {
+            for chunk in plan {
                 let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
-                self.minibatch_update(&batch, &mut acc)?;
+                let taped = tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
+                let recorded = self.minibatch_update(&batch, taped, &mut acc)?;
+                if let (Some(tape), Some(entry)) = (recording.as_mut(), recorded) {
+                    tape.minibatches.push(entry);
+                }
             }
             info!(
                 replay,
@@ -104,6 +193,9 @@ impl<B: LearnerBackend> Trainer<B> {
         if episode.is_multiple_of(self.config.target_sync_every) {
             self.backend.sync_target()?;
             debug!("target nets synced");
+        }
+        if let Some(tape) = recording.as_mut() {
+            tape.pnet_after = fingerprint(&self.backend.export_state()?.pnet);
         }
         self.progress.episodes_done = episode;
         let mut stats = acc.finish(episode, started.elapsed().as_secs_f64());
@@ -120,22 +212,43 @@ impl<B: LearnerBackend> Trainer<B> {
             seconds = format!("{:.1}", stats.seconds),
             "episode learned"
         );
-        Ok(stats)
+        Ok((stats, recording))
     }
 
-    fn minibatch_update(&mut self, batch: &[&Transition], acc: &mut StatsAccumulator) -> Result<()> {
+    /// One minibatch of Algorithm 1 (lines 18-22). With `taped`, Pnet's loss
+    /// and predictions are the tape's and Pnet is not stepped. Returns what a
+    /// tape would record of it (`None` for the direct reward).
+    fn minibatch_update(
+        &mut self,
+        batch: &[&Transition],
+        taped: Option<&TapedMinibatch>,
+        acc: &mut StatsAccumulator,
+    ) -> Result<Option<TapedMinibatch>> {
         let cfg = &self.config;
         let uploaded = self.backend.upload(batch)?;
         let actions: Vec<_> = batch.iter().map(|t| t.action).collect();
         let terminal: Vec<bool> = batch.iter().map(|t| t.terminal).collect();
+        let mut record = None;
         let rewards: Vec<f32> = match cfg.reward {
             RewardMode::Intrinsic { table } => {
-                let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr)?;
-                // Algorithm 1 line 20: rewards from the Pnet just updated.
-                let predicted = self.backend.pnet_predict(&uploaded)?;
+                let (loss, predicted) = match taped {
+                    Some(t) => (t.loss, t.predicted.clone()),
+                    None => {
+                        let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr)?;
+                        // Algorithm 1 line 20: rewards from the Pnet just updated.
+                        (loss, self.backend.pnet_predict(&uploaded)?)
+                    }
+                };
                 let events: Vec<_> = batch.iter().map(|t| t.events).collect();
                 acc.pnet(loss, &predicted, &events);
-                predicted.iter().zip(&events).map(|(p, e)| table.reward(*p, *e)).collect()
+                let rewards = predicted.iter().zip(&events).map(|(p, e)| table.reward(*p, *e)).collect();
+                record = Some(TapedMinibatch {
+                    keys: batch.iter().map(|t| t.key).collect(),
+                    outcomes: outcomes_digest(batch),
+                    loss,
+                    predicted,
+                });
+                rewards
             }
             RewardMode::Direct => batch.iter().map(|t| direct_reward(t.action, t.events)).collect(),
         };
@@ -148,14 +261,99 @@ impl<B: LearnerBackend> Trainer<B> {
         acc.minibatch(&actions, &rewards);
         self.progress.minibatches_done += 1;
         self.progress.transitions_done += batch.len() as u64;
-        Ok(())
+        Ok(record)
     }
+}
+
+/// Where a learning phase's Pnet outputs come from.
+enum PnetSource<'t> {
+    /// Pnet is stepped (intrinsic reward); with `record`, a tape is kept.
+    Own { record: bool },
+    /// The recorder's outputs; Pnet is not stepped.
+    Tape(&'t PnetTape),
+}
+
+/// Checks, on any backend, what [`Trainer::learning_phase_replaying`]
+/// promises; the candle test is below, the libtorch one beside its backend.
+#[cfg(test)]
+pub(crate) fn check_replaying_equals_own_training<B: LearnerBackend>(new_backend: impl Fn() -> B) {
+    use crate::replay_memory::InMemoryReplay;
+    use crate::stats::EpisodeStats;
+    use hri_common::reward::RewardTable;
+    use hri_common::{Action, Events, State, Step};
+    use rand::Rng;
+
+    const SIZE: usize = 100;
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let steps: Vec<Step> = (0..60)
+        .map(|i| {
+            let mut state = State::blank(SIZE);
+            rng.fill(state.gray.as_mut_slice());
+            rng.fill(state.depth.as_mut_slice());
+            let events = Events {
+                handshake: rng.random_bool(0.2),
+                eye_contact: rng.random_bool(0.5),
+                smile: rng.random_bool(0.5),
+            };
+            let action = Action::from_index(rng.random_range(0..4)).unwrap();
+            Step { episode: 0, index: i, state, action, events, terminal: i == 59, label: None }
+        })
+        .collect();
+    let memory = InMemoryReplay::from_steps(steps).unwrap();
+    let trainer = |table| {
+        let config = TrainConfig {
+            frame_size: SIZE,
+            replays_per_episode: 2,
+            minibuffer_size: 50,
+            minibatch_size: 25,
+            pnet_lr: 0.05,
+            reward: RewardMode::Intrinsic { table },
+            seed: 5,
+            ..TrainConfig::default()
+        };
+        Trainer::new(new_backend(), config).unwrap()
+    };
+    let (mut strict, mut kind_own, mut kind_taped) =
+        (trainer(RewardTable::STRICT), trainer(RewardTable::KIND), trainer(RewardTable::KIND));
+    let timeless = |s: &EpisodeStats| EpisodeStats { seconds: 0.0, pnet_tape: None, ..s.clone() };
+    let mut tapes = Vec::new();
+    for episode in 1..=2 {
+        let (recorded, tape) = strict.learning_phase_recording(&memory).unwrap();
+        let own = kind_own.learning_phase(&memory).unwrap();
+        let pnet_after = strict.backend().export_state().unwrap().pnet;
+        let taped = kind_taped.learning_phase_replaying(&memory, &tape, &pnet_after, "strict").unwrap();
+        // Bit for bit: nets, target nets, optimiser state, statistics.
+        assert_eq!(kind_taped.backend().export_state().unwrap(), kind_own.backend().export_state().unwrap());
+        assert_eq!(kind_taped.progress(), kind_own.progress());
+        assert_eq!(timeless(&taped), timeless(&own), "episode {episode}");
+        assert_eq!(taped.pnet_tape.as_deref(), Some("strict"));
+        // The tables differ, so the Qnets learned from other rewards: the check above is not vacuous.
+        assert_eq!(recorded.pnet_loss, own.pnet_loss);
+        assert_ne!(recorded.reward_histogram, own.reward_histogram);
+        assert_ne!(strict.backend().export_state().unwrap().qnet, kind_own.backend().export_state().unwrap().qnet);
+        tapes.push((tape, pnet_after));
+    }
+    // A tape stands in only for its own episode, and is refused before anything changes.
+    let before = kind_taped.backend().export_state().unwrap();
+    let (tape, pnet_after) = &tapes[1];
+    let err = kind_taped.learning_phase_replaying(&memory, tape, pnet_after, "strict").unwrap_err().to_string();
+    assert!(err.contains("episode 2's, not episode 3's"), "{err}");
+    assert_eq!(kind_taped.backend().export_state().unwrap(), before);
+    assert_eq!(kind_taped.progress().episodes_done, 2);
+    let direct = TrainConfig { reward: RewardMode::Direct, ..strict.config().clone() };
+    let err = Trainer::new(new_backend(), direct).unwrap().learning_phase_recording(&memory).unwrap_err();
+    assert!(err.to_string().contains("direct reward"), "{err}");
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::collections::HashSet;
+
+    #[test]
+    fn replaying_a_pnet_tape_trains_exactly_what_training_pnet_again_would() {
+        check_replaying_equals_own_training(|| crate::backend::candle::CandleBackend::new(100, 5).unwrap());
+    }
 
     #[test]
     fn minibatches_within_a_minibuffer_never_repeat_a_transition() {

@@ -484,9 +484,23 @@ fn study(md: &mut String, c: &Columns, study: Study, title: &str) {
 
 /// Which backend trained which episodes, e.g. `candle-cpu 1-5, tch-cpu 6-14`.
 fn backend_runs(history: &[EpisodeStats]) -> String {
+    episode_runs(history, |h| h.backend.clone().unwrap_or_else(|| "not recorded".into()))
+}
+
+/// Where each episode's Pnet came from, e.g. `own 1-3, strict's tape 4-14`.
+fn pnet_runs(history: &[EpisodeStats]) -> String {
+    episode_runs(history, |h| match (&h.pnet_tape, h.pnet_loss) {
+        (Some(from), _) => format!("{from}'s tape"),
+        (None, Some(_)) => "own".into(),
+        (None, None) => "none".into(),
+    })
+}
+
+/// Consecutive episodes with the same `label`, each run as `label from-to`.
+fn episode_runs(history: &[EpisodeStats], label: impl Fn(&EpisodeStats) -> String) -> String {
     let mut runs: Vec<(String, u64, u64)> = Vec::new();
     for h in history {
-        let name = h.backend.clone().unwrap_or_else(|| "not recorded".into());
+        let name = label(h);
         match runs.last_mut() {
             Some((last, _, to)) if *last == name => *to = h.episode,
             _ => runs.push((name, h.episode, h.episode)),
@@ -505,7 +519,7 @@ fn backend_runs(history: &[EpisodeStats]) -> String {
 
 fn training(md: &mut String, r: &ReportResults) {
     let _ = writeln!(md, "## Training\n");
-    let _ = writeln!(md, "| model | seed | episodes | transition updates | training time, all episodes | trained in this run | backend (episodes) | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(8));
+    let _ = writeln!(md, "| model | seed | episodes | transition updates | training time, all episodes | trained in this run | backend (episodes) | Pnet (episodes) | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(9));
     for s in &r.seeds {
         for m in &s.models {
             let last = m.history.last();
@@ -524,7 +538,7 @@ fn training(md: &mut String, r: &ReportResults) {
             let all_episodes: f64 = m.history.iter().map(|h| h.seconds).sum();
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 m.model,
                 s.seed,
                 m.history.len(),
@@ -532,16 +546,25 @@ fn training(md: &mut String, r: &ReportResults) {
                 duration(all_episodes),
                 trained,
                 backend_runs(&m.history),
+                pnet_runs(&m.history),
                 summary
             );
         }
     }
+    let _ = writeln!(
+        md,
+        "\nPnet: `own` episodes trained the model's Pnet; `X's tape` episodes replayed what model X's Pnet did in that \
+         episode instead of training the same Pnet again. The intrinsic models differ only in the reward table, and Pnet's \
+         training reads neither the table nor Qnet, so on one backend the result is the same bit for bit (a test checks it \
+         on both backends); a tape is replayed only after its settings, backend, episode, starting Pnet and every \
+         minibatch's transitions are checked."
+    );
     md.push('\n');
 }
 
 #[cfg(test)]
 mod tests {
-    use super::backend_runs;
+    use super::{backend_runs, pnet_runs};
     use hri_learner::stats::EpisodeStats;
 
     #[test]
@@ -558,5 +581,21 @@ mod tests {
         ];
         assert_eq!(backend_runs(&history), "not recorded 1, candle-cpu 2-3, tch-cpu-channels-last 4");
         assert_eq!(backend_runs(&[]), "-");
+    }
+
+    #[test]
+    fn pnet_runs_say_which_episodes_replayed_a_tape() {
+        let episode = |e: u64, loss: Option<f32>, tape: Option<&str>| EpisodeStats {
+            pnet_loss: loss,
+            pnet_tape: tape.map(str::to_string),
+            ..EpisodeStats::blank(e)
+        };
+        let history = vec![
+            episode(1, Some(0.6), None),
+            episode(2, Some(0.5), Some("strict")),
+            episode(3, Some(0.5), Some("strict")),
+        ];
+        assert_eq!(pnet_runs(&history), "own 1, strict's tape 2-3");
+        assert_eq!(pnet_runs(&[episode(1, None, None)]), "none 1");
     }
 }

@@ -9,6 +9,10 @@
 //! └── models/<model>/seed-<s>/   each model's checkpoints (one per episode)
 //! ```
 //!
+//! Pnet is trained once per seed where it can be: the intrinsic models
+//! differ only in the reward table, so a later one replays the Pnet tape an
+//! earlier one recorded ([`pnet_sharing`]); the Training table says which.
+//!
 //! Training resumes: a model whose checkpoints already hold every episode is
 //! not trained again, and a model stopped mid-way continues from its last
 //! episode, so a long `paper` run can span several sessions. Evaluation is
@@ -17,6 +21,7 @@
 pub mod figures;
 pub mod markdown;
 pub mod paper_values;
+pub mod pnet_sharing;
 pub mod results;
 
 use crate::data::{self, scene_seed, Purpose, SceneSteps};
@@ -113,9 +118,9 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let mut train_seconds = std::collections::HashMap::new();
     let mut backend = String::new();
     for &seed in &profile.seeds {
-        for spec in &specs {
+        for (k, spec) in specs.iter().enumerate() {
             progress.stage(&format!("training {} (seed {seed})", spec.name));
-            let (secs, name) = train_model(run, spec, seed, memory.as_ref())?;
+            let (secs, name) = train_model(run, spec, seed, memory.as_ref(), &specs[..k])?;
             train_seconds.insert((spec.name.clone(), seed), secs);
             backend = name;
         }
@@ -270,7 +275,15 @@ fn replay_of(train: Vec<SceneSteps>) -> Result<InMemoryReplay> {
 
 /// Trains `spec` at `seed` until the profile's episodes are done (resuming
 /// its checkpoints); returns the seconds it took and the backend's name.
-fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: Option<&InMemoryReplay>) -> Result<(f64, String)> {
+/// An intrinsic model replays the Pnet tape of an episode from one of the
+/// models `before` it when one applies ([`pnet_sharing`]), and records its own otherwise.
+fn train_model(
+    run: &ReportRun,
+    spec: &ModelSpec,
+    seed: u64,
+    memory: Option<&InMemoryReplay>,
+    before: &[ModelSpec],
+) -> Result<(f64, String)> {
     let _span = info_span!("train", model = %spec.name, seed).entered();
     let dir = model_dir(&run.out, &spec.name, seed);
     let config = run.profile.train_config(spec, seed);
@@ -279,6 +292,9 @@ fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: Option<&InM
     if let Some(done) = resumed {
         info!(episodes_done = done, of = run.profile.episodes, "checkpoints found");
     }
+    let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
+    let recorders: Vec<ModelSpec> =
+        before.iter().filter(|m| matches!(m.reward, RewardMode::Intrinsic { .. })).cloned().collect();
     let t = Instant::now();
     let mut trained = 0;
     while trainer.progress().episodes_done < run.profile.episodes {
@@ -287,17 +303,30 @@ fn train_model(run: &ReportRun, spec: &ModelSpec, seed: u64, memory: Option<&InM
         let memory = memory.ok_or_else(|| {
             EvalError::Config(format!("{} has episodes to train but no replay memory was kept", spec.name))
         })?;
-        let stats = trainer.learning_phase(memory)?;
+        let (stats, tape) = if !intrinsic {
+            (trainer.learning_phase(memory)?, None)
+        } else if let Some((from, tape, pnet)) = pnet_sharing::find_tape(&run.out, &recorders, seed, &trainer)? {
+            (trainer.learning_phase_replaying(memory, &tape, &pnet, &from)?, None)
+        } else {
+            let (stats, tape) = trainer.learning_phase_recording(memory)?;
+            (stats, Some(tape))
+        };
         info!(
             episode = stats.episode,
             of = run.profile.episodes,
             seconds = format!("{:.1}", stats.seconds),
             pnet_accuracy = stats.pnet_accuracy_all.map(|a| format!("{a:.3}")).unwrap_or_else(|| "-".into()),
+            pnet = stats.pnet_tape.as_ref().map_or(if intrinsic { "own" } else { "none" }, |from| from.as_str()),
             mean_reward = format!("{:.3}", stats.mean_reward),
             "episode trained"
         );
         history.push(stats);
-        save_progress(&dir, &trainer, &config, &history)?;
+        let ckpt = save_progress(&dir, &trainer, &config, &history)?;
+        // After the checkpoint: a tape lost to a crash here only means a later
+        // model trains this episode's Pnet itself.
+        if let Some(tape) = tape {
+            tape.save(&ckpt)?;
+        }
     }
     // 0 says "nothing to train": the checkpoints were complete.
     Ok((if trained > 0 { t.elapsed().as_secs_f64() } else { 0.0 }, backend))

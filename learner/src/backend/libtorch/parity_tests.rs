@@ -263,3 +263,17 @@ fn rounding_flips_are_rare_and_bounded() {
         assert!(beyond < streams.len(), "{layout:?}: all {beyond} streams past the bars");
     }
 }
+
+/// A Pnet tape replayed on libtorch ends bit for bit where training Pnet
+/// again would (the candle test is beside the trainer): libtorch's CPU steps
+/// are deterministic at a fixed thread count, which the report relies on when
+/// models share one Pnet.
+#[test]
+fn replaying_a_pnet_tape_is_exact_on_libtorch_too() {
+    tch::set_num_threads(2);
+    for layout in LAYOUTS {
+        crate::trainer::check_replaying_equals_own_training(|| {
+            TchBackend::with_layout(SIZE, 5, Device::Cpu, layout).unwrap()
+        });
+    }
+}
