@@ -25,6 +25,10 @@ pub enum LearnerError {
     #[error("invalid training configuration: {0}")]
     Config(String),
 
+    /// A Pnet tape does not stand in for this episode; nothing was stepped.
+    #[error("Pnet tape refused: {0}")]
+    TapeRefused(String),
+
     #[error(transparent)]
     Log(#[from] crate::replay_service::log::LogError),
 

@@ -47,8 +47,8 @@ pub struct TapedMinibatch {
 pub struct PnetTape {
     format: String,
     format_version: u32,
-    /// The backend that ran it: bits match only on the same one.
-    pub backend: String,
+    /// [`crate::backend::LearnerBackend::numerics`] of the backend that ran it: bits match only on the same.
+    pub numerics: String,
     /// The recorder's settings with the reward table set aside
     /// ([`pnet_settings`]), as JSON: bincode cannot encode the reward's
     /// tagged enum.
@@ -118,11 +118,11 @@ pub fn fingerprint(tensors: &TensorMap) -> u64 {
 }
 
 impl PnetTape {
-    pub(crate) fn new(backend: &str, settings: TrainConfig, episode: u64, pnet_before: u64) -> PnetTape {
+    pub(crate) fn new(numerics: &str, settings: TrainConfig, episode: u64, pnet_before: u64) -> PnetTape {
         PnetTape {
             format: FORMAT.into(),
             format_version: FORMAT_VERSION,
-            backend: backend.into(),
+            numerics: numerics.into(),
             settings: serde_json::to_string(&settings).expect("a training configuration serialises"),
             episode,
             pnet_before,
@@ -132,9 +132,9 @@ impl PnetTape {
     }
 
     /// Why this tape cannot stand in for Pnet's training in episode `episode`
-    /// of a trainer with `config` on `backend` whose Pnet has fingerprint
-    /// `pnet_now`; `Ok` when it can.
-    pub fn applies_to(&self, config: &TrainConfig, backend: &str, episode: u64, pnet_now: u64) -> Result<(), String> {
+    /// of a trainer with `config` on a backend with `numerics` whose Pnet has
+    /// fingerprint `pnet_now`; `Ok` when it can.
+    pub fn applies_to(&self, config: &TrainConfig, numerics: &str, episode: u64, pnet_now: u64) -> Result<(), String> {
         let Some(settings) = pnet_settings(config) else {
             return Err("the model trains no Pnet (direct reward)".into());
         };
@@ -143,8 +143,8 @@ impl PnetTape {
             Ok(_) => return Err("it was recorded with other settings".into()),
             Err(e) => return Err(format!("its settings are unreadable: {e}")),
         }
-        if backend != self.backend {
-            return Err(format!("it was recorded on {}, this model trains on {backend}", self.backend));
+        if numerics != self.numerics {
+            return Err(format!("it was recorded on {}, this model trains on {numerics}", self.numerics));
         }
         if episode != self.episode {
             return Err(format!("it is episode {}'s, not episode {episode}'s", self.episode));
@@ -159,7 +159,7 @@ impl PnetTape {
     /// the recorded one: the same transitions by key and outcome.
     pub fn check_plan(&self, plan: &[Vec<&Transition>]) -> Result<()> {
         let mismatch = |what: String| {
-            LearnerError::Config(format!("the Pnet tape of episode {} does not match: {what}", self.episode))
+            LearnerError::TapeRefused(format!("the tape of episode {} does not match: {what}", self.episode))
         };
         if plan.len() != self.minibatches.len() {
             return Err(mismatch(format!("{} minibatches recorded, {} planned", self.minibatches.len(), plan.len())));
@@ -240,7 +240,7 @@ mod tests {
     /// A tape of two minibatches, and the transitions it recorded.
     fn tape() -> (PnetTape, [Transition; 3]) {
         let ts = [transition(3, true), transition(1, false), transition(2, true)];
-        let mut t = PnetTape::new("candle-cpu", pnet_settings(&config(RewardTable::STRICT)).unwrap(), 2, 7);
+        let mut t = PnetTape::new("candle-cpu, 2 threads", pnet_settings(&config(RewardTable::STRICT)).unwrap(), 2, 7);
         t.minibatches = vec![taped(&[&ts[0], &ts[1]], 0.5), taped(&[&ts[2]], 0.4)];
         (t, ts)
     }
@@ -249,16 +249,25 @@ mod tests {
     fn a_tape_applies_only_to_the_same_pnet_schedule() {
         let (t, _) = tape();
         // Another table is the point of sharing.
-        assert_eq!(t.applies_to(&config(RewardTable::KIND), "candle-cpu", 2, 7), Ok(()));
+        assert_eq!(t.applies_to(&config(RewardTable::KIND), "candle-cpu, 2 threads", 2, 7), Ok(()));
         let other_lr = TrainConfig { pnet_lr: 0.05, ..config(RewardTable::KIND) };
-        assert!(t.applies_to(&other_lr, "candle-cpu", 2, 7).unwrap_err().contains("other settings"));
+        assert!(t.applies_to(&other_lr, "candle-cpu, 2 threads", 2, 7).unwrap_err().contains("other settings"));
         let other_seed = TrainConfig { seed: 9, ..config(RewardTable::KIND) };
-        assert!(t.applies_to(&other_seed, "candle-cpu", 2, 7).is_err());
+        assert!(t.applies_to(&other_seed, "candle-cpu, 2 threads", 2, 7).is_err());
         let direct = TrainConfig { reward: RewardMode::Direct, ..TrainConfig::default() };
-        assert!(t.applies_to(&direct, "candle-cpu", 2, 7).unwrap_err().contains("direct"));
-        assert!(t.applies_to(&config(RewardTable::KIND), "tch-cpu", 2, 7).unwrap_err().contains("tch-cpu"));
-        assert!(t.applies_to(&config(RewardTable::KIND), "candle-cpu", 3, 7).unwrap_err().contains("episode 2"));
-        assert!(t.applies_to(&config(RewardTable::KIND), "candle-cpu", 2, 8).unwrap_err().contains("started from"));
+        assert!(t.applies_to(&direct, "candle-cpu, 2 threads", 2, 7).unwrap_err().contains("direct"));
+        assert!(t
+            .applies_to(&config(RewardTable::KIND), "tch-cpu, 2 threads", 2, 7)
+            .unwrap_err()
+            .contains("tch-cpu, 2 threads"));
+        assert!(t
+            .applies_to(&config(RewardTable::KIND), "candle-cpu, 2 threads", 3, 7)
+            .unwrap_err()
+            .contains("episode 2"));
+        assert!(t
+            .applies_to(&config(RewardTable::KIND), "candle-cpu, 2 threads", 2, 8)
+            .unwrap_err()
+            .contains("started from"));
     }
 
     #[test]

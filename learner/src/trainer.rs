@@ -117,10 +117,10 @@ impl<B: LearnerBackend> Trainer<B> {
     ) -> Result<EpisodeStats> {
         let episode = self.progress.episodes_done + 1;
         let now = fingerprint(&self.backend.export_state()?.pnet);
-        tape.applies_to(&self.config, self.backend.name(), episode, now)
-            .map_err(|why| LearnerError::Config(format!("the Pnet tape of {source} does not apply: {why}")))?;
+        tape.applies_to(&self.config, &self.backend.numerics(), episode, now)
+            .map_err(|why| LearnerError::TapeRefused(format!("{source}'s tape does not apply: {why}")))?;
         if fingerprint(pnet_after) != tape.pnet_after {
-            return Err(LearnerError::Config(format!(
+            return Err(LearnerError::TapeRefused(format!(
                 "the Pnet weights given with {source}'s tape are not the ones it ended with"
             )));
         }
@@ -142,28 +142,27 @@ impl<B: LearnerBackend> Trainer<B> {
         let span = info_span!("learning_phase", episode, backend = self.backend.name(), pnet_taped = taped);
         let _enter = span.enter();
         let started = Instant::now();
-        // Every minibuffer and minibatch order is drawn first (the same draws,
-        // in the same order, as drawing each before its replay), so that a tape
-        // is checked against the whole episode before anything is stepped.
         let mut rng = episode_rng(self.config.seed, episode);
-        let mut replays = Vec::with_capacity(self.config.replays_per_episode);
-        for _ in 0..self.config.replays_per_episode {
-            let buffer = memory.sample_minibuffer(self.config.minibuffer_size, &mut rng)?;
-            let plan = minibatch_plan(buffer.len(), self.config.minibatch_size, &mut rng);
-            replays.push((buffer, plan));
-        }
-        let mut recording = match source {
-            PnetSource::Own { record: true } => Some(PnetTape::new(
-                self.backend.name(),
-                pnet_settings(&self.config).expect("checked by learning_phase_recording"),
-                episode,
-                fingerprint(&self.backend.export_state()?.pnet),
-            )),
-            _ => None,
+        let (replays_n, minibuffer, minibatch) =
+            (self.config.replays_per_episode, self.config.minibuffer_size, self.config.minibatch_size);
+        let draw = |rng: &mut ChaCha8Rng| -> Result<(Vec<Transition>, Vec<Vec<usize>>)> {
+            let buffer = memory.sample_minibuffer(minibuffer, rng)?;
+            let plan = minibatch_plan(buffer.len(), minibatch, rng);
+            Ok((buffer, plan))
         };
+        // Replaying a tape, every minibuffer is drawn first (the same draws in
+        // the same order) so the tape is checked against the whole episode
+        // before anything is stepped. Otherwise each is drawn before its
+        // replay: a remote replay's minibuffer holds its own copies of the
+        // frames (2.5 GB at the paper's size), and a live fleet adds steps
+        // between replays.
+        let mut drawn = std::collections::VecDeque::new();
         let mut tape_entries = match source {
             PnetSource::Tape(tape) => {
-                let plan: Vec<Vec<&Transition>> = replays
+                for _ in 0..replays_n {
+                    drawn.push_back(draw(&mut rng)?);
+                }
+                let plan: Vec<Vec<&Transition>> = drawn
                     .iter()
                     .flat_map(|(buffer, plan)| plan.iter().map(|c| c.iter().map(|&i| &buffer[i]).collect()))
                     .collect();
@@ -172,9 +171,22 @@ impl<B: LearnerBackend> Trainer<B> {
             }
             PnetSource::Own { .. } => None,
         };
+        let mut recording = match source {
+            PnetSource::Own { record: true } => Some(PnetTape::new(
+                &self.backend.numerics(),
+                pnet_settings(&self.config).expect("checked by learning_phase_recording"),
+                episode,
+                fingerprint(&self.backend.export_state()?.pnet),
+            )),
+            _ => None,
+        };
         let mut acc = StatsAccumulator::default();
-        for (replay, (buffer, plan)) in (1..).zip(&replays) {
-            for chunk in plan {
+        for replay in 1..=replays_n {
+            let (buffer, plan) = match drawn.pop_front() {
+                Some(ready) => ready,
+                None => draw(&mut rng)?,
+            };
+            for chunk in &plan {
                 let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
                 let taped = tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
                 let recorded = self.minibatch_update(&batch, taped, &mut acc)?;
@@ -184,7 +196,7 @@ impl<B: LearnerBackend> Trainer<B> {
             }
             info!(
                 replay,
-                of = self.config.replays_per_episode,
+                of = replays_n,
                 minibuffer = buffer.len(),
                 elapsed_s = format!("{:.1}", started.elapsed().as_secs_f64()),
                 "replay done"
@@ -336,8 +348,9 @@ pub(crate) fn check_replaying_equals_own_training<B: LearnerBackend>(new_backend
     // A tape stands in only for its own episode, and is refused before anything changes.
     let before = kind_taped.backend().export_state().unwrap();
     let (tape, pnet_after) = &tapes[1];
-    let err = kind_taped.learning_phase_replaying(&memory, tape, pnet_after, "strict").unwrap_err().to_string();
-    assert!(err.contains("episode 2's, not episode 3's"), "{err}");
+    let err = kind_taped.learning_phase_replaying(&memory, tape, pnet_after, "strict").unwrap_err();
+    assert!(matches!(err, LearnerError::TapeRefused(_)), "a refusal the caller can fall back on: {err:?}");
+    assert!(err.to_string().contains("episode 2's, not episode 3's"), "{err}");
     assert_eq!(kind_taped.backend().export_state().unwrap(), before);
     assert_eq!(kind_taped.progress().episodes_done, 2);
     let direct = TrainConfig { reward: RewardMode::Direct, ..strict.config().clone() };

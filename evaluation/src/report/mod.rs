@@ -40,10 +40,11 @@ use hri_learner::backend::{BackendChoice, LearnerBackend};
 use hri_learner::checkpoint::{episode_dir, PNET_FILE, QNET_FILE};
 use hri_learner::offline::{save_progress, start_trainer};
 use hri_learner::replay_memory::{InMemoryReplay, ReplayMemory};
+use hri_learner::LearnerError;
 use results::{DecisionResult, Durations, ModelResult, RandomResult, ReportResults, SeedResult, SourceSummary};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tracing::{info, info_span};
+use tracing::{info, info_span, warn};
 
 /// What to run, and where the report goes.
 #[derive(Debug, Clone)]
@@ -303,13 +304,28 @@ fn train_model(
         let memory = memory.ok_or_else(|| {
             EvalError::Config(format!("{} has episodes to train but no replay memory was kept", spec.name))
         })?;
-        let (stats, tape) = if !intrinsic {
-            (trainer.learning_phase(memory)?, None)
-        } else if let Some((from, tape, pnet)) = pnet_sharing::find_tape(&run.out, &recorders, seed, &trainer)? {
-            (trainer.learning_phase_replaying(memory, &tape, &pnet, &from)?, None)
-        } else {
-            let (stats, tape) = trainer.learning_phase_recording(memory)?;
-            (stats, Some(tape))
+        let found = if intrinsic { pnet_sharing::find_tape(&run.out, &recorders, seed, &trainer)? } else { None };
+        let replayed = match found {
+            Some((from, tape, pnet)) => {
+                match trainer.learning_phase_replaying(memory, &tape, &pnet, &from) {
+                    Ok(stats) => Some(stats),
+                    // Refused before anything was stepped: train Pnet instead.
+                    Err(LearnerError::TapeRefused(why)) => {
+                        warn!(recorder = %from, why, "not replaying this Pnet tape");
+                        None
+                    }
+                    Err(e) => return Err(e.into()),
+                }
+            }
+            None => None,
+        };
+        let (stats, tape) = match replayed {
+            Some(stats) => (stats, None),
+            None if intrinsic => {
+                let (stats, tape) = trainer.learning_phase_recording(memory)?;
+                (stats, Some(tape))
+            }
+            None => (trainer.learning_phase(memory)?, None),
         };
         info!(
             episode = stats.episode,

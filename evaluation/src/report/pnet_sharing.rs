@@ -4,7 +4,8 @@
 //! into its checkpoint; a later one replays it instead of training Pnet
 //! again, when the tape applies (same settings, backend, episode and starting
 //! Pnet) and the recorder's Pnet file is the one the tape ended with.
-//! Otherwise the model trains its own Pnet and records a tape in turn.
+//! Otherwise, or when the trainer refuses the tape (its minibatches hold
+//! other transitions), the model trains its own Pnet and records a tape in turn.
 
 use crate::error::Result;
 use crate::protocol::ModelSpec;
@@ -39,11 +40,17 @@ pub fn find_tape<B: LearnerBackend>(
                 continue;
             }
         };
-        if let Err(why) = tape.applies_to(trainer.config(), trainer.backend().name(), episode, now) {
+        if let Err(why) = tape.applies_to(trainer.config(), &trainer.backend().numerics(), episode, now) {
             info!(recorder = %recorder.name, episode, why, "not replaying this Pnet tape");
             continue;
         }
-        let (_, pnet) = load_weights(&ckpt.join(PNET_FILE))?;
+        let pnet = match load_weights(&ckpt.join(PNET_FILE)) {
+            Ok((_, pnet)) => pnet,
+            Err(e) => {
+                warn!(recorder = %recorder.name, episode, error = %e, "its Pnet file is unreadable; not replaying its tape");
+                continue;
+            }
+        };
         if fingerprint(&pnet) != tape.pnet_after {
             warn!(recorder = %recorder.name, episode, "its Pnet file is not the one its tape ended with; not replaying it");
             continue;

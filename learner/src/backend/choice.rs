@@ -123,6 +123,10 @@ impl LearnerBackend for AnyBackend {
         each!(self, b => b.name())
     }
 
+    fn numerics(&self) -> String {
+        each!(self, b => b.numerics())
+    }
+
     fn upload(&self, transitions: &[&Transition]) -> Result<AnyBatch> {
         match self {
             AnyBackend::Candle(b) => Ok(AnyBatch::Candle(b.upload(transitions)?)),

@@ -38,6 +38,15 @@ pub trait LearnerBackend {
 
     fn name(&self) -> &'static str;
 
+    /// What decides this backend's floating-point results besides its code:
+    /// its name and the threads its kernels split sums over. Two runs with
+    /// the same numerics on one machine give the same bits, which a Pnet tape
+    /// relies on ([`crate::pnet_tape`]); another machine's CPU may pick other
+    /// kernels, and CUDA's are not made deterministic.
+    fn numerics(&self) -> String {
+        self.name().to_string()
+    }
+
     /// Copies a minibatch's states, next states, actions and events into backend tensors.
     /// A terminal transition's next state may be any state: its target ignores it.
     fn upload(&self, transitions: &[&Transition]) -> Result<Self::Batch>;

@@ -86,6 +86,10 @@ impl LearnerBackend for CandleBackend {
         "candle-cpu"
     }
 
+    fn numerics(&self) -> String {
+        format!("{}, {} threads", self.name(), candle_core::utils::get_num_threads())
+    }
+
     fn upload(&self, transitions: &[&Transition]) -> Result<CandleBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
         let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;

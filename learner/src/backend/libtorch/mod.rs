@@ -209,6 +209,10 @@ impl LearnerBackend for TchBackend {
         }
     }
 
+    fn numerics(&self) -> String {
+        format!("{}, {} threads", self.name(), tch::get_num_threads())
+    }
+
     fn upload(&self, transitions: &[&Transition]) -> Result<TchBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
         let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;
