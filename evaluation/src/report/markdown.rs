@@ -555,9 +555,9 @@ fn training(md: &mut String, r: &ReportResults) {
         md,
         "\nPnet: `own` episodes trained the model's Pnet; `X's tape` episodes replayed what model X's Pnet did in that \
          episode instead of training the same Pnet again. The intrinsic models differ only in the reward table, and Pnet's \
-         training reads neither the table nor Qnet, so on one backend the result is the same bit for bit (a test checks it \
-         on both backends); a tape is replayed only after its settings, backend, episode, starting Pnet and every \
-         minibatch's transitions are checked."
+         training reads neither the table nor Qnet, so on one machine's CPU the result is the same bit for bit (a test \
+         checks it on both backends); a tape is replayed only after its settings, backend and thread count, episode, \
+         starting Pnet and every minibatch's transitions are checked."
     );
     md.push('\n');
 }
