@@ -26,9 +26,11 @@ use crate::replay_memory::{ReplayMemory, Transition};
 use crate::stats::{EpisodeStats, StatsAccumulator};
 use hri_common::model::{Stream, TensorMap};
 use hri_common::reward::{direct_reward, RewardMode};
+use hri_common::NUM_EVENTS;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::borrow::Cow;
 use std::time::Instant;
 use tracing::{debug, info, info_span};
 
@@ -189,7 +191,7 @@ impl<B: LearnerBackend> Trainer<B> {
             for chunk in &plan {
                 let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
                 let taped = tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
-                let recorded = self.minibatch_update(&batch, taped, &mut acc)?;
+                let recorded = self.minibatch_update(&batch, taped, recording.is_some(), &mut acc)?;
                 if let (Some(tape), Some(entry)) = (recording.as_mut(), recorded) {
                     tape.minibatches.push(entry);
                 }
@@ -228,38 +230,41 @@ impl<B: LearnerBackend> Trainer<B> {
     }
 
     /// One minibatch of Algorithm 1 (lines 18-22). With `taped`, Pnet's loss
-    /// and predictions are the tape's and Pnet is not stepped. Returns what a
-    /// tape would record of it (`None` for the direct reward).
+    /// and predictions are the tape's and Pnet is not stepped. With `record`,
+    /// returns what a tape records of it (`None` for the direct reward).
     fn minibatch_update(
         &mut self,
         batch: &[&Transition],
         taped: Option<&TapedMinibatch>,
+        record: bool,
         acc: &mut StatsAccumulator,
     ) -> Result<Option<TapedMinibatch>> {
         let cfg = &self.config;
         let uploaded = self.backend.upload(batch)?;
         let actions: Vec<_> = batch.iter().map(|t| t.action).collect();
         let terminal: Vec<bool> = batch.iter().map(|t| t.terminal).collect();
-        let mut record = None;
+        let mut recorded = None;
         let rewards: Vec<f32> = match cfg.reward {
             RewardMode::Intrinsic { table } => {
-                let (loss, predicted) = match taped {
-                    Some(t) => (t.loss, t.predicted.clone()),
+                let (loss, predicted): (f32, Cow<[[f32; NUM_EVENTS]]>) = match taped {
+                    Some(t) => (t.loss, Cow::Borrowed(&t.predicted)),
                     None => {
                         let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr)?;
                         // Algorithm 1 line 20: rewards from the Pnet just updated.
-                        (loss, self.backend.pnet_predict(&uploaded)?)
+                        (loss, Cow::Owned(self.backend.pnet_predict(&uploaded)?))
                     }
                 };
                 let events: Vec<_> = batch.iter().map(|t| t.events).collect();
                 acc.pnet(loss, &predicted, &events);
                 let rewards = predicted.iter().zip(&events).map(|(p, e)| table.reward(*p, *e)).collect();
-                record = Some(TapedMinibatch {
-                    keys: batch.iter().map(|t| t.key).collect(),
-                    outcomes: outcomes_digest(batch),
-                    loss,
-                    predicted,
-                });
+                if record {
+                    recorded = Some(TapedMinibatch {
+                        keys: batch.iter().map(|t| t.key).collect(),
+                        outcomes: outcomes_digest(batch),
+                        loss,
+                        predicted: predicted.into_owned(),
+                    });
+                }
                 rewards
             }
             RewardMode::Direct => batch.iter().map(|t| direct_reward(t.action, t.events)).collect(),
@@ -273,7 +278,7 @@ impl<B: LearnerBackend> Trainer<B> {
         acc.minibatch(&actions, &rewards);
         self.progress.minibatches_done += 1;
         self.progress.transitions_done += batch.len() as u64;
-        Ok(record)
+        Ok(recorded)
     }
 }
 
