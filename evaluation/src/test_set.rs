@@ -28,6 +28,50 @@ pub struct PnetAccuracy {
     pub majority_all: f64,
     /// Always predicting each event's more frequent value.
     pub majority_per_event: [f64; NUM_EVENTS],
+    /// What Pnet predicts, beside what happened: a Pnet that has learned
+    /// little predicts nearly the same probabilities for every state and action.
+    #[serde(default)]
+    pub spread: PredictionSpread,
+}
+
+/// How Pnet's predictions are spread over the test transitions.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PredictionSpread {
+    /// Mean predicted probability of each event.
+    pub mean: [f64; NUM_EVENTS],
+    /// Standard deviation of each event's predicted probability over the transitions.
+    pub sd: [f64; NUM_EVENTS],
+    /// How often each event happened.
+    pub rate: [f64; NUM_EVENTS],
+    /// The rounded prediction (event triple) Pnet makes most often, and on what share of the transitions.
+    pub top_rounded: [bool; NUM_EVENTS],
+    pub top_rounded_share: f64,
+}
+
+impl PredictionSpread {
+    fn of(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> PredictionSpread {
+        let n = actual.len() as f64;
+        let (mut mean, mut sq, mut happened) = ([0f64; NUM_EVENTS], [0f64; NUM_EVENTS], [0usize; NUM_EVENTS]);
+        let mut rounded = std::collections::HashMap::new();
+        for (p, e) in predicted.iter().zip(actual) {
+            for j in 0..NUM_EVENTS {
+                mean[j] += p[j] as f64 / n;
+                sq[j] += (p[j] as f64).powi(2) / n;
+                happened[j] += e.to_bools()[j] as usize;
+            }
+            *rounded.entry(round_prediction(*p)).or_insert(0usize) += 1;
+        }
+        // Ties go to the smaller triple, so the summary does not depend on HashMap order.
+        let (top_rounded, count) =
+            rounded.into_iter().max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0))).expect("at least one transition");
+        PredictionSpread {
+            mean,
+            sd: std::array::from_fn(|j| (sq[j] - mean[j] * mean[j]).max(0.0).sqrt()),
+            rate: happened.map(|k| k as f64 / n),
+            top_rounded,
+            top_rounded_share: count as f64 / n,
+        }
+    }
 }
 
 /// Scores predictions against the events that followed.
@@ -63,6 +107,7 @@ pub fn score_predictions(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> 
         per_event: per_event.map(|k| k as f64 / n),
         majority_all: majority_triple as f64 / n,
         majority_per_event: ones.map(|k| k.max(actual.len() - k) as f64 / n),
+        spread: PredictionSpread::of(predicted, actual),
     })
 }
 
@@ -136,6 +181,30 @@ mod tests {
         assert_eq!(a.majority_all, 0.5);
         assert_eq!(a.majority_per_event, [0.75, 0.75, 0.5]);
         assert_eq!(a.transitions, 4);
+        let s = &a.spread;
+        // Handshake predictions 0.1, 0.6, 0.0, 0.49: mean 0.2975.
+        assert!((s.mean[0] - 0.2975).abs() < 1e-6, "{:?}", s.mean);
+        assert_eq!(s.rate, [0.25, 0.75, 0.5]);
+        // Rounded: (0,1,0), (1,0,1), (0,0,0), (0,1,1): all once, so the smallest triple wins the tie.
+        assert_eq!((s.top_rounded, s.top_rounded_share), ([false, false, false], 0.25));
+    }
+
+    #[test]
+    fn a_constant_pnet_has_no_spread_and_one_rounded_prediction() {
+        let predicted = [[0.15, 0.48, 0.45]; 5];
+        let actual = [
+            ev(false, true, false),
+            ev(false, false, false),
+            ev(true, true, true),
+            ev(false, false, true),
+            ev(false, true, false),
+        ];
+        let s = score_predictions(&predicted, &actual).unwrap().spread;
+        assert!(s.sd.iter().all(|&v| v < 1e-6), "{:?}", s.sd);
+        assert!((s.mean[1] - 0.48).abs() < 1e-6);
+        assert_eq!((s.top_rounded, s.top_rounded_share), ([false, false, false], 1.0));
+        // Smile happened in transitions 3 and 4.
+        assert_eq!(s.rate, [0.2, 0.6, 0.4]);
     }
 
     #[test]

@@ -97,6 +97,13 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
                     for v in [a.all, a.majority_all].iter().chain(&a.per_event).chain(&a.majority_per_event) {
                         unit(&what, *v);
                     }
+                    let spread = &a.spread;
+                    let shares = [spread.top_rounded_share].into_iter().chain(spread.mean).chain(spread.rate);
+                    shares.chain(spread.sd.iter().map(|sd| 2.0 * sd)).for_each(|v| unit(&what, v));
+                    assert!(
+                        spread.top_rounded_share > 0.0,
+                        "{what}: the most frequent prediction is made at least once"
+                    );
                 }
                 RewardMode::Direct => assert!(m.pnet_test.is_none(), "Qnet_d trains no Pnet"),
             }
@@ -130,6 +137,10 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
         ["## Table 1", "## Table 2", "## Table 3", "## Figure 5", "## Figure 11a", "## Figure 11b", "## Settings"]
     {
         assert!(md.contains(heading), "REPORT.md lacks {heading}");
+    }
+    // Table 1 says what Pnet predicts, not only how often it is right.
+    for line in ["| event | mean prediction |", "its most frequent rounded prediction"] {
+        assert!(md.contains(line), "REPORT.md lacks {line}");
     }
     let links: Vec<&str> =
         md.match_indices("](figures/").map(|(i, _)| &md[i + 2..i + 2 + md[i + 2..].find(')').unwrap()]).collect();

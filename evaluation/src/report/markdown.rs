@@ -10,6 +10,7 @@ use super::paper_values as paper;
 use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
 use crate::protocol::Study;
+use crate::test_set::PredictionSpread;
 use hri_common::{Action, NUM_ACTIONS};
 use hri_learner::stats::EpisodeStats;
 use std::fmt::Write;
@@ -188,9 +189,10 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
     let majority = r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.majority_all));
     let _ = writeln!(
         md,
-        "- Pnet predicts all three events right on {}% of the test set, against {}% for always guessing the most common outcome. The paper: 88.9%.",
+        "- Pnet predicts all three events right on {}% of the test set, against {}% for always guessing the most common outcome. The paper: 88.9%. Its most frequent rounded prediction is made on {}% of the test transitions (Table 1).",
         pct(pnet_all),
-        pct(majority)
+        pct(majority),
+        pct(r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.spread.top_rounded_share)))
     );
     let wait = |m: &str| r.over_seeds(m, |x| x.decision("G-D").map(|d| d.chosen_shares[0]));
     let _ = writeln!(
@@ -311,6 +313,44 @@ fn table1(md: &mut String, r: &ReportResults) {
     for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
         let _ =
             writeln!(md, "| {name} | {} ({}) | {} |", pct(get(i, false)), paper::PNET_ACCURACY[i], pct(get(i, true)));
+    }
+    md.push('\n');
+    pnet_spread(md, r);
+}
+
+/// What Table 1's Pnet predicts, so that an accuracy equal to the majority
+/// guess can be told apart from a Pnet that really predicts.
+fn pnet_spread(md: &mut String, r: &ReportResults) {
+    let _ = writeln!(
+        md,
+        "What it predicts: the mean predicted probability of each event and its standard deviation over the test transitions, beside how often the event happened.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| event | mean prediction | sd over transitions | rate on the test set |\n| --- | --- | --- | --- |"
+    );
+    let get = |f: &dyn Fn(&PredictionSpread) -> f64| {
+        num(r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| f(&a.spread))), 3)
+    };
+    for (j, name) in ["handshake", "eye contact", "smile"].iter().enumerate() {
+        let _ = writeln!(md, "| {name} | {} | {} | {} |", get(&|s| s.mean[j]), get(&|s| s.sd[j]), get(&|s| s.rate[j]));
+    }
+    md.push('\n');
+    for seed in &r.seeds {
+        if let Some(a) = seed.model("qnet_im").and_then(|m| m.pnet_test.as_ref()) {
+            let triple: Vec<&str> = ["handshake", "eye contact", "smile"]
+                .iter()
+                .zip(a.spread.top_rounded)
+                .filter_map(|(name, on)| on.then_some(*name))
+                .collect();
+            let triple = if triple.is_empty() { "no event".to_string() } else { triple.join(", ") };
+            let _ = writeln!(
+                md,
+                "- Seed {}: its most frequent rounded prediction, {triple}, is made on {:.1}% of the test transitions.",
+                seed.seed,
+                100.0 * a.spread.top_rounded_share
+            );
+        }
     }
     md.push('\n');
 }
