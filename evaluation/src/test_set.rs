@@ -30,12 +30,11 @@ pub struct PnetAccuracy {
     pub majority_per_event: [f64; NUM_EVENTS],
     /// What Pnet predicts, beside what happened: a Pnet that has learned
     /// little predicts nearly the same probabilities for every state and action.
-    #[serde(default)]
     pub spread: PredictionSpread,
 }
 
 /// How Pnet's predictions are spread over the test transitions.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PredictionSpread {
     /// Mean predicted probability of each event.
     pub mean: [f64; NUM_EVENTS],
@@ -49,29 +48,32 @@ pub struct PredictionSpread {
 }
 
 impl PredictionSpread {
-    fn of(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> PredictionSpread {
-        let n = actual.len() as f64;
-        let (mut mean, mut sq, mut happened) = ([0f64; NUM_EVENTS], [0f64; NUM_EVENTS], [0usize; NUM_EVENTS]);
-        let mut rounded = std::collections::HashMap::new();
-        for (p, e) in predicted.iter().zip(actual) {
-            for j in 0..NUM_EVENTS {
-                mean[j] += p[j] as f64 / n;
-                sq[j] += (p[j] as f64).powi(2) / n;
-                happened[j] += e.to_bools()[j] as usize;
-            }
-            *rounded.entry(round_prediction(*p)).or_insert(0usize) += 1;
-        }
-        // Ties go to the smaller triple, so the summary does not depend on HashMap order.
-        let (top_rounded, count) =
-            rounded.into_iter().max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0))).expect("at least one transition");
+    /// `happened`: how many of the transitions each event followed.
+    fn of(predicted: &[[f32; NUM_EVENTS]], happened: [usize; NUM_EVENTS]) -> PredictionSpread {
+        let n = predicted.len() as f64;
+        let mean: [f64; NUM_EVENTS] = std::array::from_fn(|j| predicted.iter().map(|p| p[j] as f64).sum::<f64>() / n);
+        let sd = std::array::from_fn(|j| {
+            (predicted.iter().map(|p| (p[j] as f64 - mean[j]).powi(2)).sum::<f64>() / n).sqrt()
+        });
+        let (top_rounded, count) = most_frequent(predicted.iter().map(|p| round_prediction(*p)));
         PredictionSpread {
             mean,
-            sd: std::array::from_fn(|j| (sq[j] - mean[j] * mean[j]).max(0.0).sqrt()),
+            sd,
             rate: happened.map(|k| k as f64 / n),
             top_rounded,
             top_rounded_share: count as f64 / n,
         }
     }
+}
+
+/// The most frequent event triple and its count; ties go to the smaller
+/// triple, so the result does not depend on HashMap order.
+fn most_frequent(triples: impl Iterator<Item = [bool; NUM_EVENTS]>) -> ([bool; NUM_EVENTS], usize) {
+    let mut counts = std::collections::HashMap::new();
+    for t in triples {
+        *counts.entry(t).or_insert(0usize) += 1;
+    }
+    counts.into_iter().max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0))).unwrap_or_default()
 }
 
 /// Scores predictions against the events that followed.
@@ -92,22 +94,20 @@ pub fn score_predictions(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> 
             per_event[j] += (p[j] == e[j]) as usize;
         }
     }
-    let mut triples = std::collections::HashMap::new();
     let mut ones = [0usize; NUM_EVENTS];
     for e in actual {
-        *triples.entry(e.to_bools()).or_insert(0usize) += 1;
         for (j, b) in e.to_bools().iter().enumerate() {
             ones[j] += *b as usize;
         }
     }
-    let majority_triple = triples.values().copied().max().unwrap_or(0);
+    let (_, majority_triple) = most_frequent(actual.iter().map(|e| e.to_bools()));
     Ok(PnetAccuracy {
         transitions: actual.len(),
         all: all as f64 / n,
         per_event: per_event.map(|k| k as f64 / n),
         majority_all: majority_triple as f64 / n,
         majority_per_event: ones.map(|k| k.max(actual.len() - k) as f64 / n),
-        spread: PredictionSpread::of(predicted, actual),
+        spread: PredictionSpread::of(predicted, ones),
     })
 }
 
