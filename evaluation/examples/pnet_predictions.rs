@@ -13,10 +13,11 @@
 
 use anyhow::Result;
 use clap::Parser;
-use hri_common::{Action, Step};
+use hri_common::{Action, Events, State};
 use hri_evaluation::data::{simulate, Purpose};
 use hri_evaluation::nets::{load_pnet, predictions};
 use hri_evaluation::protocol::Profile;
+use hri_evaluation::test_set::score_predictions;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -36,38 +37,30 @@ fn main() -> Result<()> {
     println!("events: [handshake, eye contact, smile]");
     for scene in &test {
         let steps = &scene.steps;
+        let states: Vec<&State> = steps.iter().map(|s| &s.state).collect();
+        let events: Vec<Events> = steps.iter().map(|s| s.events).collect();
         let taken: Vec<Action> = steps.iter().map(|s| s.action).collect();
-        let (mean, sd) = mean_sd(&predictions(&pnet, &states(steps), &taken)?);
+        let predicted = predictions(&pnet, &states, &taken)?;
+        // Table 1's summary (`PredictionSpread`), for this scene alone.
+        let all = score_predictions(&predicted, &events)?.spread;
         println!("{}: {} transitions", scene.source, steps.len());
-        println!("  mean prediction {mean:.4?}, sd over transitions {sd:.4?}, rate {:.3?}", rate(steps.iter()));
+        println!("  mean prediction {:.4?}, sd over transitions {:.4?}, rate {:.3?}", all.mean, all.sd, all.rate);
         for action in Action::ALL {
-            let (mean, _) = mean_sd(&predictions(&pnet, &states(steps), &vec![action; steps.len()])?);
-            let after = steps.iter().filter(|s| s.action == action);
+            let every = score_predictions(&predictions(&pnet, &states, &vec![action; steps.len()])?, &events)?.spread;
+            let (p, e): (Vec<_>, Vec<_>) = predicted
+                .iter()
+                .copied()
+                .zip(events.iter().copied())
+                .zip(&taken)
+                .filter(|(_, &a)| a == action)
+                .map(|(pe, _)| pe)
+                .unzip();
+            let after = score_predictions(&p, &e)?.spread;
             println!(
-                "  every action {action}: mean prediction {mean:.4?}; rate after the {action} steps {:.3?}",
-                rate(after)
+                "  every action {action}: mean prediction {:.4?}; rate after the {action} steps {:.3?}",
+                every.mean, after.rate
             );
         }
     }
     Ok(())
-}
-
-fn states(steps: &[Step]) -> Vec<&hri_common::State> {
-    steps.iter().map(|s| &s.state).collect()
-}
-
-fn mean_sd(p: &[[f32; 3]]) -> ([f64; 3], [f64; 3]) {
-    let n = p.len() as f64;
-    let mean: [f64; 3] = std::array::from_fn(|j| p.iter().map(|x| x[j] as f64).sum::<f64>() / n);
-    let sd = std::array::from_fn(|j| (p.iter().map(|x| (x[j] as f64 - mean[j]).powi(2)).sum::<f64>() / n).sqrt());
-    (mean, sd)
-}
-
-fn rate<'a>(steps: impl Iterator<Item = &'a Step>) -> [f64; 3] {
-    let (mut n, mut k) = (0usize, [0usize; 3]);
-    for s in steps {
-        n += 1;
-        s.events.to_bools().iter().enumerate().for_each(|(j, &b)| k[j] += b as usize);
-    }
-    k.map(|k| k as f64 / n.max(1) as f64)
 }
