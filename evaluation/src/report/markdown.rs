@@ -536,6 +536,34 @@ fn pnet_runs(history: &[EpisodeStats]) -> String {
     })
 }
 
+/// Each backend's median and fastest episode, e.g. `tch-cpu: 4 min 33 s, 4 min 27 s`.
+/// The total of a long run mixes episodes that shared the machine with builds
+/// and tests; the fastest is the nearest to an episode's cost on an idle one.
+fn episode_times(history: &[EpisodeStats]) -> String {
+    let mut by_backend: Vec<(String, Vec<f64>)> = Vec::new();
+    for h in history {
+        let name = h.backend.clone().unwrap_or_else(|| "not recorded".into());
+        match by_backend.iter_mut().find(|(b, _)| *b == name) {
+            Some((_, times)) => times.push(h.seconds),
+            None => by_backend.push((name, vec![h.seconds])),
+        }
+    }
+    let parts: Vec<String> = by_backend
+        .into_iter()
+        .map(|(name, mut times)| {
+            times.sort_by(f64::total_cmp);
+            let n = times.len();
+            let median = if n % 2 == 1 { times[n / 2] } else { (times[n / 2 - 1] + times[n / 2]) / 2.0 };
+            format!("{name}: {}, {}", duration(median), duration(times[0]))
+        })
+        .collect();
+    if parts.is_empty() {
+        "-".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
 /// Consecutive episodes with the same `label`, each run as `label from-to`.
 fn episode_runs(history: &[EpisodeStats], label: impl Fn(&EpisodeStats) -> String) -> String {
     let mut runs: Vec<(String, u64, u64)> = Vec::new();
@@ -559,7 +587,7 @@ fn episode_runs(history: &[EpisodeStats], label: impl Fn(&EpisodeStats) -> Strin
 
 fn training(md: &mut String, r: &ReportResults) {
     let _ = writeln!(md, "## Training\n");
-    let _ = writeln!(md, "| model | seed | episodes | transition updates | training time, all episodes | trained in this run | backend (episodes) | Pnet (episodes) | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(9));
+    let _ = writeln!(md, "| model | seed | episodes | transition updates | training time, all episodes | an episode: median, fastest | trained in this run | backend (episodes) | Pnet (episodes) | last episode: Pnet accuracy (replayed), mean reward, mean max-Q (G, D) |\n|{}", " --- |".repeat(10));
     for s in &r.seeds {
         for m in &s.models {
             let last = m.history.last();
@@ -578,12 +606,13 @@ fn training(md: &mut String, r: &ReportResults) {
             let all_episodes: f64 = m.history.iter().map(|h| h.seconds).sum();
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 m.model,
                 s.seed,
                 m.history.len(),
                 transitions,
                 duration(all_episodes),
+                episode_times(&m.history),
                 trained,
                 backend_runs(&m.history),
                 pnet_runs(&m.history),
@@ -593,7 +622,12 @@ fn training(md: &mut String, r: &ReportResults) {
     }
     let _ = writeln!(
         md,
-        "\nPnet: `own` episodes trained the model's Pnet; `X's tape` episodes replayed what model X's Pnet did in that \
+        "\nAn episode's time: the median and the fastest per backend. Some episodes shared the machine with builds or \
+         tests and took longer, so the fastest is the nearest to an episode's cost on an idle machine.\n"
+    );
+    let _ = writeln!(
+        md,
+        "Pnet: `own` episodes trained the model's Pnet; `X's tape` episodes replayed what model X's Pnet did in that \
          episode instead of training the same Pnet again. The intrinsic models differ only in the reward table, and Pnet's \
          training reads neither the table nor Qnet, so on one machine's CPU the result is the same bit for bit (a test \
          checks it on both backends); a tape is replayed only after its settings, backend and thread count, episode, \
@@ -604,7 +638,7 @@ fn training(md: &mut String, r: &ReportResults) {
 
 #[cfg(test)]
 mod tests {
-    use super::{backend_runs, pnet_runs};
+    use super::{backend_runs, episode_times, pnet_runs};
     use hri_learner::stats::EpisodeStats;
 
     #[test]
@@ -621,6 +655,27 @@ mod tests {
         ];
         assert_eq!(backend_runs(&history), "not recorded 1, candle-cpu 2-3, tch-cpu-channels-last 4");
         assert_eq!(backend_runs(&[]), "-");
+    }
+
+    #[test]
+    fn episode_times_give_each_backends_median_and_fastest() {
+        let episode = |e: u64, seconds: f64, backend: &str| EpisodeStats {
+            seconds,
+            backend: Some(backend.to_string()),
+            ..EpisodeStats::blank(e)
+        };
+        // candle: 3 episodes, median 500 s; tch: 4, median (270 + 280) / 2 = 275 s.
+        let history = vec![
+            episode(1, 600.0, "candle-cpu"),
+            episode(2, 400.0, "candle-cpu"),
+            episode(3, 500.0, "candle-cpu"),
+            episode(4, 900.0, "tch-cpu"),
+            episode(5, 270.0, "tch-cpu"),
+            episode(6, 265.0, "tch-cpu"),
+            episode(7, 280.0, "tch-cpu"),
+        ];
+        assert_eq!(episode_times(&history), "candle-cpu: 8 min 20 s, 6 min 40 s; tch-cpu: 4 min 35 s, 4 min 25 s");
+        assert_eq!(episode_times(&[]), "-");
     }
 
     #[test]

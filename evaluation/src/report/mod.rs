@@ -127,6 +127,8 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         }
     }
     let training = t.elapsed().as_secs_f64();
+    // At 198x198 the replay memory is about 10 GB; evaluation reads only the test set.
+    drop(memory);
 
     // Evaluation, from the checkpoints.
     let t = Instant::now();
