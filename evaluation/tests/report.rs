@@ -153,22 +153,89 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
     }
 }
 
+/// A profile of a few dozen steps, for tests of what a report folder does across runs.
+fn tiny_profile(episodes: u64, seed: u64, live_every_episode: bool) -> Profile {
+    Profile {
+        name: "tiny".into(),
+        train_steps_per_scene: 30,
+        test_steps_per_scene: 20,
+        live_steps_per_scene: 10,
+        episodes,
+        minibuffer_size: 25,
+        seeds: vec![seed],
+        live_every_episode,
+        ..Profile::quick()
+    }
+}
+
+#[test]
+fn a_run_state_folder_resumes_a_report_whose_folder_was_lost() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, state) = (dir.path().join("report"), dir.path().join("state"));
+    let profile_path = dir.path().join("tiny.toml");
+    let mut p = tiny_profile(2, 3, true);
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let args = [
+        "--profile",
+        profile_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--state",
+        state.to_str().unwrap(),
+        "--models",
+        "qnet_im,qnet_d,strict",
+    ];
+    ok(&report(&args));
+    let first = read_results(&out);
+    let size = |d: &Path| walkdir(d).iter().map(|f| f.metadata().unwrap().len()).sum::<u64>();
+    assert!(size(&state) < size(&out.join("models")), "the state keeps less than the checkpoints");
+
+    // The machine is gone: only the state folder is left. One episode more
+    // trains only that episode, and the evaluation of every episode still runs.
+    std::fs::remove_dir_all(&out).unwrap();
+    p.episodes = 3;
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let stderr = ok(&report(&args));
+    assert!(stderr.contains("run state restored") && stderr.contains("episodes_done=2"), "{stderr}");
+    let second = read_results(&out);
+    for (a, b) in first.seeds[0].models.iter().zip(&second.seeds[0].models) {
+        assert_eq!(b.history.len(), 3, "{}", b.model);
+        assert_eq!(a.history[..2], b.history[..2], "{}: the first episodes are kept, not retrained", b.model);
+    }
+    let im = second.seeds[0].model("qnet_im").unwrap();
+    assert_eq!((im.pnet_test_per_episode.len(), im.live_reward_per_episode.len()), (3, 3));
+    assert_eq!(im.pnet_test_per_episode[..2], first.seeds[0].model("qnet_im").unwrap().pnet_test_per_episode[..]);
+    // strict still replays Qnet_im's tapes of the restored episodes' successor.
+    let strict = second.seeds[0].model("strict").unwrap();
+    assert!(strict.history.iter().all(|h| h.pnet_tape.as_deref() == Some("qnet_im")), "{:?}", strict.history);
+
+    // A state holding another run's files is refused, not mixed in.
+    let pnet = final_pnet(&out, "qnet_im", 3, 1);
+    std::fs::write(&pnet, b"another run").unwrap();
+    let refused = report(&args);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("hold different runs"));
+}
+
+fn walkdir(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walkdir(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
+}
+
 #[test]
 fn a_report_folder_resumes_training_where_it_stopped() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let profile_path = dir.path().join("tiny.toml");
-    let mut p = Profile {
-        name: "tiny".into(),
-        train_steps_per_scene: 30,
-        test_steps_per_scene: 20,
-        live_steps_per_scene: 10,
-        episodes: 1,
-        minibuffer_size: 25,
-        seeds: vec![4],
-        live_every_episode: false,
-        ..Profile::quick()
-    };
+    let mut p = tiny_profile(1, 4, false);
     std::fs::write(&profile_path, p.to_toml()).unwrap();
     let args = ["--profile", profile_path.to_str().unwrap(), "--out", out.to_str().unwrap()];
     ok(&report(&args));

@@ -29,8 +29,10 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const LATEST_FILE: &str = "latest";
-const CHECKPOINTS_DIR: &str = "checkpoints";
+/// The file in a checkpoint folder's parent that names the newest complete checkpoint.
+pub const LATEST_FILE: &str = "latest";
+/// The folder, beside `latest`, holding one checkpoint folder per episode.
+pub const CHECKPOINTS_DIR: &str = "checkpoints";
 const TRAINER_FILE: &str = "trainer.json";
 const OPTIMISER_FILE: &str = "optimiser.safetensors";
 pub const PNET_FILE: &str = "pnet.safetensors";

@@ -39,6 +39,12 @@ struct Cli {
     /// its Pnet scores the live runs); the report leaves the others' cells empty.
     #[arg(long, value_delimiter = ',')]
     models: Vec<String>,
+    /// Keep the run state in this folder too: the files a later run needs to
+    /// resume training and evaluate, small enough to commit (a `paper` run
+    /// outlasts a machine). The report folder is filled from it first, and it
+    /// is saved after every episode.
+    #[arg(long)]
+    state: Option<PathBuf>,
     /// Print the profile's settings as TOML and exit.
     #[arg(long)]
     print_profile: bool,
@@ -73,6 +79,7 @@ fn run(cli: Cli) -> Result<()> {
         test_data: cli.test_data,
         backend,
         models: cli.models,
+        state: cli.state,
     };
     let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
     println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());

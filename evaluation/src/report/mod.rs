@@ -23,6 +23,7 @@ pub mod markdown;
 pub mod paper_values;
 pub mod pnet_sharing;
 pub mod results;
+pub mod run_state;
 
 use crate::data::{self, scene_seed, Purpose, SceneSteps};
 use crate::error::{io, EvalError, Result};
@@ -59,6 +60,9 @@ pub struct ReportRun {
     pub backend: BackendChoice,
     /// The protocol's models to run, by name; empty for all of them.
     pub models: Vec<String>,
+    /// A folder to keep the run state in ([`run_state`]): the report folder
+    /// is filled from it first and it is saved after every episode.
+    pub state: Option<PathBuf>,
 }
 
 /// Counts the report's stages so that progress lines say how far it is.
@@ -93,9 +97,16 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let span = info_span!("report", profile = %profile.name);
     let _enter = span.enter();
     std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
+    if let Some(state) = &run.state {
+        run_state::restore(state, &run.out)?;
+    }
     check_training_data(run)?;
     let profile_path = run.out.join("profile.toml");
     std::fs::write(&profile_path, profile.to_toml()).map_err(io(&profile_path))?;
+    if let Some(state) = &run.state {
+        // What the report folder holds that the state does not yet (a run started without `--state`).
+        run_state::save(&run.out, state, &specs, profile)?;
+    }
     let mut progress = Progress { done: 0, of: 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1, started };
 
     // The data every model trains and is tested on.
@@ -345,6 +356,9 @@ fn train_model(
         if let Some(tape) = tape {
             tape.save(&ckpt)?;
         }
+        if let Some(state) = &run.state {
+            run_state::save(&run.out, state, std::slice::from_ref(spec), &run.profile)?;
+        }
     }
     // 0 says "nothing to train": the checkpoints were complete.
     Ok((if trained > 0 { t.elapsed().as_secs_f64() } else { 0.0 }, backend))
@@ -362,6 +376,20 @@ fn final_file(dir: &Path, episodes: u64, file: &str) -> Result<PathBuf> {
         )));
     }
     Ok(ckpt.join(file))
+}
+
+/// The checkpoint files the evaluation reads at every episode of `spec`, not
+/// only the last: Qnet_im's Pnet (Table 1 per episode) and, where the profile
+/// runs them, the main study's Qnets (Figure 5's live reward per episode).
+pub fn evaluated_every_episode(spec: &ModelSpec, profile: &Profile) -> Vec<&'static str> {
+    let mut files = Vec::new();
+    if spec.name == "qnet_im" {
+        files.push(PNET_FILE);
+    }
+    if spec.studies.contains(&crate::protocol::Study::Main) && profile.live_every_episode {
+        files.push(QNET_FILE);
+    }
+    files
 }
 
 /// What every evaluation at one seed shares.
@@ -416,15 +444,15 @@ impl EvalContext<'_> {
         let mut policy = QnetPolicy::new(qnet, version, 0.0, self.seed);
         let live = self.live(&mut policy, reference)?;
 
-        let main = spec.studies.contains(&crate::protocol::Study::Main);
+        let every_episode = evaluated_every_episode(spec, p);
         let mut pnet_test_per_episode = Vec::new();
         let mut live_reward_per_episode = Vec::new();
         for episode in 1..=p.episodes {
             let ep = episode_dir(&dir, episode);
-            if spec.name == "qnet_im" {
+            if every_episode.contains(&PNET_FILE) {
                 pnet_test_per_episode.push(pnet_accuracy(&load_pnet(&ep.join(PNET_FILE))?, self.test)?);
             }
-            if main && p.live_every_episode {
+            if every_episode.contains(&QNET_FILE) {
                 let total = if episode == p.episodes {
                     LiveTally::sum(&live).total_reward
                 } else {
@@ -434,7 +462,7 @@ impl EvalContext<'_> {
                 live_reward_per_episode.push(total);
             }
             // At 198x198 this loop is most of a model's evaluation (14 test-set and live runs).
-            if spec.name == "qnet_im" || (main && p.live_every_episode) {
+            if !every_episode.is_empty() {
                 let pnet = pnet_test_per_episode.last().map_or("-".into(), |a| format!("{:.3}", a.all));
                 let reward = live_reward_per_episode.last().map_or("-".into(), |r| format!("{r:.1}"));
                 info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
