@@ -7,7 +7,7 @@ use hri_common::model::weights::load_weights;
 use hri_common::reward::RewardMode;
 use hri_common::{Action, Events, State, Step};
 use hri_evaluation::protocol::{models, Profile};
-use hri_evaluation::report::results::{DecisionResult, ReportResults};
+use hri_evaluation::report::results::{DecisionResult, ModelResult, ReportResults, SeedResult};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -168,6 +168,12 @@ fn tiny_profile(episodes: u64, seed: u64, live_every_episode: bool) -> Profile {
     }
 }
 
+/// The arguments of a run of the main study and strict, keeping its state.
+fn with_state<'a>(profile: &'a Path, out: &'a Path, state: &'a Path) -> [&'a str; 8] {
+    let path = |p: &'a Path| p.to_str().unwrap();
+    ["--profile", path(profile), "--out", path(out), "--state", path(state), "--models", "qnet_im,qnet_d,strict"]
+}
+
 #[test]
 fn a_run_state_folder_resumes_a_report_whose_folder_was_lost() {
     let dir = tempfile::tempdir().unwrap();
@@ -175,16 +181,7 @@ fn a_run_state_folder_resumes_a_report_whose_folder_was_lost() {
     let profile_path = dir.path().join("tiny.toml");
     let mut p = tiny_profile(2, 3, true);
     std::fs::write(&profile_path, p.to_toml()).unwrap();
-    let args = [
-        "--profile",
-        profile_path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--state",
-        state.to_str().unwrap(),
-        "--models",
-        "qnet_im,qnet_d,strict",
-    ];
+    let args = with_state(&profile_path, &out, &state);
     ok(&report(&args));
     let first = read_results(&out);
     let size = |d: &Path| walkdir(d).iter().map(|f| f.metadata().unwrap().len()).sum::<u64>();
@@ -215,6 +212,57 @@ fn a_run_state_folder_resumes_a_report_whose_folder_was_lost() {
     let refused = report(&args);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("hold different runs"));
+}
+
+#[test]
+fn an_evaluation_stopped_part_way_resumes_from_its_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, state) = (dir.path().join("report"), dir.path().join("state"));
+    let profile_path = dir.path().join("tiny.toml");
+    std::fs::write(&profile_path, tiny_profile(2, 5, true).to_toml()).unwrap();
+    let args = with_state(&profile_path, &out, &state);
+    ok(&report(&args));
+    let first = read_results(&out);
+    let records = out.join("evaluation/seed-5");
+    for name in ["qnet_im", "qnet_d", "strict", "random", "qnet_im-episode-0001", "qnet_d-episode-0001"] {
+        let file = format!("{name}.json");
+        let record = std::fs::read(records.join(&file)).unwrap_or_else(|e| panic!("no record {file}: {e}"));
+        assert_eq!(record, std::fs::read(state.join("evaluation/seed-5").join(&file)).unwrap(), "{file} in the state");
+    }
+
+    // Stopped after strict's and Qnet_im's records were written: the rest is
+    // measured again, and gives what the first run measured.
+    for name in ["qnet_d", "qnet_d-episode-0001", "random"] {
+        std::fs::remove_file(records.join(format!("{name}.json"))).unwrap();
+    }
+    std::fs::remove_file(out.join("results.json")).unwrap();
+    // strict's record, marked so that the test sees it is the one used.
+    let strict_record = records.join("strict.json");
+    let mut record: serde_json::Value = serde_json::from_slice(&std::fs::read(&strict_record).unwrap()).unwrap();
+    record["value"]["live"][0]["total_reward"] = serde_json::json!(12345.0);
+    std::fs::write(&strict_record, serde_json::to_vec(&record).unwrap()).unwrap();
+
+    let stderr = ok(&report(&args));
+    assert!(stderr.contains("evaluation result taken from its record"), "{stderr}");
+    let second = read_results(&out);
+    let (a, b) = (&first.seeds[0], &second.seeds[0]);
+    assert_eq!(b.model("strict").unwrap().live[0].total_reward, 12345.0, "strict's record was used");
+    // (Training time is this run's: none.)
+    let evaluated = |s: &SeedResult, m: &str| ModelResult { train_seconds: 0.0, ..s.model(m).unwrap().clone() };
+    assert_eq!(evaluated(a, "qnet_im"), evaluated(b, "qnet_im"), "Qnet_im's records give what measuring gave");
+    assert_eq!(evaluated(a, "qnet_d"), evaluated(b, "qnet_d"), "Qnet_d measured again gives the same");
+    assert_eq!(a.random, b.random, "the random policy measured again gives the same");
+    // The evaluation's time counts every result's, those taken from records too.
+    let recorded: f64 = walkdir(&records)
+        .iter()
+        .map(|f| {
+            serde_json::from_slice::<serde_json::Value>(&std::fs::read(f).unwrap()).unwrap()["seconds"]
+                .as_f64()
+                .unwrap()
+        })
+        .sum();
+    assert!(recorded > 0.0);
+    assert!((second.durations.evaluation_measured - recorded).abs() < 1e-9, "{:?} {recorded}", second.durations);
 }
 
 fn walkdir(dir: &Path) -> Vec<std::path::PathBuf> {

@@ -97,7 +97,7 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
     let _ = writeln!(
         md,
         "Profile `{}`: {}x{} frames, {} episodes of {} x {} transition updates per model, training seeds {}, data seed {}, backend of this run `{}` (each model's in Training). \
-         Took {} (data {}, training {}, evaluation {}).\n",
+         This run took {} (data {}, training {}, evaluation {}{}); each model's training time over all runs is in Training.\n",
         p.name,
         p.frame_size,
         p.frame_size,
@@ -111,6 +111,11 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
         duration(r.durations.data),
         duration(r.durations.training),
         duration(r.durations.evaluation),
+        if r.durations.evaluation_measured > r.durations.evaluation + 1.0 {
+            format!("; its results took {} to measure over all runs", duration(r.durations.evaluation_measured))
+        } else {
+            String::new()
+        },
     );
     let protocol = crate::protocol::models();
     if r.models.len() < protocol.len() {

@@ -6,6 +6,7 @@
 //! ├── results.json      every number the report shows ([`results::ReportResults`])
 //! ├── profile.toml      the settings it ran with
 //! ├── figures/          PNG plots, and decisions/ with contact sheets of right and wrong decisions
+//! ├── evaluation/seed-<s>/   a record of each result measured ([`evaluation_record`])
 //! └── models/<model>/seed-<s>/   each model's checkpoints (one per episode)
 //! ```
 //!
@@ -15,9 +16,11 @@
 //!
 //! Training resumes: a model whose checkpoints already hold every episode is
 //! not trained again, and a model stopped mid-way continues from its last
-//! episode, so a long `paper` run can span several sessions. Evaluation is
-//! always redone from the checkpoints.
+//! episode, so a long `paper` run can span several sessions. The evaluation
+//! resumes too: a result whose record was measured from the same weights and
+//! settings is taken from it, anything else is measured from the checkpoints.
 
+pub mod evaluation_record;
 pub mod figures;
 pub mod markdown;
 pub mod paper_values;
@@ -30,7 +33,8 @@ use crate::error::{io, EvalError, Result};
 use crate::live::{live_evaluation, LiveTally};
 use crate::nets::{load_pnet, load_qnet};
 use crate::protocol::{models, ModelSpec, Profile};
-use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions};
+use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions, PnetAccuracy};
+use evaluation_record::EvaluationRecords;
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
 use hri_actor::sim::SceneConfig;
 use hri_common::model::greedy::GreedyMode;
@@ -146,13 +150,23 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let mut seeds = Vec::new();
     // Qnet_im's fused decisions at the first seed, for the decision sheets.
     let mut sheet_decisions = Vec::new();
+    let mut evaluation_measured = 0.0;
     for &seed in &profile.seeds {
-        let ctx = EvalContext { run, seed, scenes: &scenes, test: &test_steps, labels: &test_labels };
-        let reference = load_pnet(&final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?)?;
+        let reference_file = final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?;
+        let ctx = EvalContext {
+            run,
+            seed,
+            scenes: &scenes,
+            test: &test_steps,
+            labels: &test_labels,
+            reference: load_pnet(&reference_file)?,
+            reference_file,
+            records: EvaluationRecords::new(&run.out, run.state.as_deref(), profile, &run.test_data, seed),
+        };
         let mut results = Vec::new();
         for spec in &specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
-            let (mut r, fused) = ctx.evaluate_model(spec, &reference)?;
+            let (mut r, fused) = ctx.evaluate_model(spec)?;
             if spec.name == "qnet_im" && seed == profile.seeds[0] {
                 sheet_decisions = fused;
             }
@@ -160,8 +174,9 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
             results.push(r);
         }
         progress.stage(&format!("evaluating the random policy (seed {seed})"));
-        let random = ctx.evaluate_random(&reference)?;
+        let random = ctx.evaluate_random()?;
         seeds.push(SeedResult { seed, models: results, random });
+        evaluation_measured += ctx.records.measured_seconds();
     }
     let evaluation = t.elapsed().as_secs_f64();
 
@@ -173,7 +188,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         test_data: test_summary,
         live_scenes: scenes.iter().map(|s| s.name.clone()).collect(),
         seeds,
-        durations: Durations { data: data_seconds, training, evaluation, total: 0.0 },
+        durations: Durations { data: data_seconds, training, evaluation, evaluation_measured, total: 0.0 },
     };
     progress.stage("writing figures and REPORT.md");
     let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;
@@ -399,10 +414,31 @@ struct EvalContext<'a> {
     scenes: &'a [SceneConfig],
     test: &'a [Step],
     labels: &'a [Action],
+    /// Qnet_im's final Pnet: the live runs' reward for every policy.
+    reference: Pnet,
+    reference_file: PathBuf,
+    records: EvaluationRecords,
+}
+
+/// A model's results from its last checkpoint, as recorded.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct FinalEvaluation {
+    decisions: Vec<DecisionResult>,
+    pnet_test: Option<PnetAccuracy>,
+    live: Vec<LiveTally>,
+    /// The fused (G-D) decision on each test state, for the decision sheets.
+    fused: Vec<Action>,
+}
+
+/// A model's results after one episode (Table 1, Figure 5), as recorded.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct EpisodeEvaluation {
+    pnet_test: Option<PnetAccuracy>,
+    live_reward: Option<f64>,
 }
 
 impl EvalContext<'_> {
-    fn live(&self, policy: &mut dyn Policy, reference: &Pnet) -> Result<Vec<LiveTally>> {
+    fn live(&self, policy: &mut dyn Policy) -> Result<Vec<LiveTally>> {
         let p = &self.run.profile;
         self.scenes
             .iter()
@@ -415,7 +451,7 @@ impl EvalContext<'_> {
                     p.frame_size,
                     p.live_steps_per_scene,
                     world_seed,
-                    reference,
+                    &self.reference,
                     &RewardTable::NEUTRAL,
                 )
             })
@@ -423,69 +459,96 @@ impl EvalContext<'_> {
     }
 
     /// The model's results, and its fused (G-D) decision on each test state.
-    fn evaluate_model(&self, spec: &ModelSpec, reference: &Pnet) -> Result<(ModelResult, Vec<Action>)> {
+    fn evaluate_model(&self, spec: &ModelSpec) -> Result<(ModelResult, Vec<Action>)> {
         let p = &self.run.profile;
         let dir = model_dir(&self.run.out, &spec.name, self.seed);
         let last = final_file(&dir, p.episodes, QNET_FILE)?;
         let last = last.parent().expect("a checkpoint file is in a folder");
         let ckpt = hri_learner::checkpoint::load_checkpoint(last)?;
-        let (qnet, version) = load_qnet(&last.join(QNET_FILE))?;
-        let chosen = greedy_decisions(&qnet, self.test, self.seed)?;
-        let decisions = GreedyMode::ALL
-            .iter()
-            .zip(&chosen)
-            .map(|(mode, chosen)| DecisionResult::new(mode.label(), confusion(self.labels, chosen)))
-            .collect();
-        // GreedyMode::ALL starts with the fused mode.
-        let [fused, _, _] = chosen;
         let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
-        let pnet_test =
-            if intrinsic { Some(pnet_accuracy(&load_pnet(&last.join(PNET_FILE))?, self.test)?) } else { None };
-        let mut policy = QnetPolicy::new(qnet, version, 0.0, self.seed);
-        let live = self.live(&mut policy, reference)?;
+        let (qnet_file, pnet_file) = (last.join(QNET_FILE), last.join(PNET_FILE));
+        let mut weights = vec![qnet_file.as_path(), self.reference_file.as_path()];
+        if intrinsic {
+            weights.push(&pnet_file);
+        }
+        let last_eval = self.records.measured(&spec.name, &weights, || {
+            let (qnet, version) = load_qnet(&qnet_file)?;
+            let chosen = greedy_decisions(&qnet, self.test, self.seed)?;
+            let decisions = GreedyMode::ALL
+                .iter()
+                .zip(&chosen)
+                .map(|(mode, chosen)| DecisionResult::new(mode.label(), confusion(self.labels, chosen)))
+                .collect();
+            // GreedyMode::ALL starts with the fused mode.
+            let [fused, _, _] = chosen;
+            let pnet_test = if intrinsic { Some(pnet_accuracy(&load_pnet(&pnet_file)?, self.test)?) } else { None };
+            let live = self.live(&mut QnetPolicy::new(qnet, version, 0.0, self.seed))?;
+            Ok(FinalEvaluation { decisions, pnet_test, live, fused })
+        })?;
 
         let every_episode = evaluated_every_episode(spec, p);
         let mut pnet_test_per_episode = Vec::new();
         let mut live_reward_per_episode = Vec::new();
         for episode in 1..=p.episodes {
-            let ep = episode_dir(&dir, episode);
-            if every_episode.contains(&PNET_FILE) {
-                pnet_test_per_episode.push(pnet_accuracy(&load_pnet(&ep.join(PNET_FILE))?, self.test)?);
+            if every_episode.is_empty() {
+                break;
             }
-            if every_episode.contains(&QNET_FILE) {
-                let total = if episode == p.episodes {
-                    LiveTally::sum(&live).total_reward
-                } else {
-                    let (q, v) = load_qnet(&ep.join(QNET_FILE))?;
-                    LiveTally::sum(&self.live(&mut QnetPolicy::new(q, v, 0.0, self.seed), reference)?).total_reward
-                };
-                live_reward_per_episode.push(total);
-            }
-            // At 198x198 this loop is most of a model's evaluation (14 test-set and live runs).
-            if !every_episode.is_empty() {
-                let pnet = pnet_test_per_episode.last().map_or("-".into(), |a| format!("{:.3}", a.all));
-                let reward = live_reward_per_episode.last().map_or("-".into(), |r| format!("{r:.1}"));
-                info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
-            }
+            let measure_pnet = every_episode.contains(&PNET_FILE);
+            let measure_live = every_episode.contains(&QNET_FILE);
+            let measured = if episode == p.episodes {
+                // The last episode's checkpoint is the one measured above.
+                EpisodeEvaluation {
+                    pnet_test: last_eval.pnet_test.clone().filter(|_| measure_pnet),
+                    live_reward: Some(LiveTally::sum(&last_eval.live).total_reward).filter(|_| measure_live),
+                }
+            } else {
+                // At 198x198 these are most of a model's evaluation (14 test-set and live runs).
+                let ep = episode_dir(&dir, episode);
+                let files: Vec<PathBuf> = every_episode.iter().map(|f| ep.join(f)).collect();
+                let mut weights: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+                weights.push(&self.reference_file);
+                let name = format!("{}-episode-{episode:04}", spec.name);
+                self.records.measured(&name, &weights, || {
+                    let pnet_test = if measure_pnet {
+                        Some(pnet_accuracy(&load_pnet(&ep.join(PNET_FILE))?, self.test)?)
+                    } else {
+                        None
+                    };
+                    let live_reward = if measure_live {
+                        let (q, v) = load_qnet(&ep.join(QNET_FILE))?;
+                        Some(LiveTally::sum(&self.live(&mut QnetPolicy::new(q, v, 0.0, self.seed))?).total_reward)
+                    } else {
+                        None
+                    };
+                    Ok(EpisodeEvaluation { pnet_test, live_reward })
+                })?
+            };
+            let pnet = measured.pnet_test.as_ref().map_or("-".into(), |a| format!("{:.3}", a.all));
+            let reward = measured.live_reward.map_or("-".into(), |r| format!("{r:.1}"));
+            info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
+            pnet_test_per_episode.extend(measured.pnet_test);
+            live_reward_per_episode.extend(measured.live_reward);
         }
         let result = ModelResult {
             model: spec.name.clone(),
             train_seconds: 0.0,
             history: ckpt.history,
-            pnet_test,
+            pnet_test: last_eval.pnet_test,
             pnet_test_per_episode,
-            decisions,
-            live,
+            decisions: last_eval.decisions,
+            live: last_eval.live,
             live_reward_per_episode,
         };
-        Ok((result, fused))
+        Ok((result, last_eval.fused))
     }
 
-    fn evaluate_random(&self, reference: &Pnet) -> Result<RandomResult> {
-        // Another stream than the models' tie-breaking, so the two never share draws.
-        let chosen = random_decisions(self.test.len(), self.seed.wrapping_add(0x5241_4e44));
-        let decisions = DecisionResult::new("random", confusion(self.labels, &chosen));
-        let live = self.live(&mut RandomPolicy::new(self.seed), reference)?;
-        Ok(RandomResult { decisions, live })
+    fn evaluate_random(&self) -> Result<RandomResult> {
+        self.records.measured("random", &[&self.reference_file], || {
+            // Another stream than the models' tie-breaking, so the two never share draws.
+            let chosen = random_decisions(self.test.len(), self.seed.wrapping_add(0x5241_4e44));
+            let decisions = DecisionResult::new("random", confusion(self.labels, &chosen));
+            let live = self.live(&mut RandomPolicy::new(self.seed))?;
+            Ok(RandomResult { decisions, live })
+        })
     }
 }

@@ -166,12 +166,16 @@ impl SourceSummary {
     }
 }
 
-/// Wall times of the stages, seconds.
+/// Wall times of the stages in this run, seconds.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Durations {
     pub data: f64,
     pub training: f64,
     pub evaluation: f64,
+    /// What measuring the evaluation's results took, with those an earlier
+    /// run measured and this one took from their records.
+    #[serde(default)]
+    pub evaluation_measured: f64,
     pub total: f64,
 }
 

@@ -12,7 +12,9 @@
 //! - every Pnet tape with the Pnet file it ended with: later intrinsic models
 //!   replay them ([`super::pnet_sharing`]);
 //! - the files the evaluation reads at every episode ([`super::evaluated_every_episode`]);
-//! - `profile.toml` and `training-data.json`, which say what the models were trained on.
+//! - `profile.toml` and `training-data.json`, which say what the models were trained on;
+//! - the evaluation's records ([`super::evaluation_record`]), so that an
+//!   evaluation stopped part-way resumes too.
 //!
 //! Older episodes' Qnet, target-network and optimiser files are left out:
 //! nothing reads them again. [`save`] runs after every episode, so the state
@@ -20,6 +22,7 @@
 //! report folder from it before training.
 
 use super::evaluated_every_episode;
+use super::evaluation_record::EVALUATION_DIR;
 use crate::error::{io, EvalError, Result};
 use crate::protocol::{ModelSpec, Profile};
 use hri_learner::checkpoint::{latest_dir, CHECKPOINTS_DIR, LATEST_FILE, PNET_FILE};
@@ -46,6 +49,7 @@ pub struct Sync {
 /// `specs` at the profile's seeds, as they are in `out` now.
 pub fn kept_files(out: &Path, specs: &[ModelSpec], profile: &Profile) -> Result<BTreeSet<PathBuf>> {
     let mut kept: BTreeSet<PathBuf> = TOP_FILES.iter().map(PathBuf::from).filter(|f| out.join(f).exists()).collect();
+    kept.extend(walk(&out.join(EVALUATION_DIR))?.iter().map(|f| relative(out, f)));
     for spec in specs {
         let every_episode = evaluated_every_episode(spec, profile);
         for &seed in &profile.seeds {
@@ -107,9 +111,10 @@ pub fn save(out: &Path, state: &Path, specs: &[ModelSpec], profile: &Profile) ->
 
 /// Fills the report folder `out` from `state`: copies every file `out` lacks.
 /// A `latest` pointer in both is taken from the one naming the later
-/// episode, and `out`'s `profile.toml` is kept; any other file in both must
-/// be the same, or the two folders hold different runs and this refuses,
-/// naming the file.
+/// episode, and `out`'s `profile.toml` and evaluation records are kept (a
+/// record names its inputs, so a stale one is measured again anyway); any
+/// other file in both must be the same, or the two folders hold different
+/// runs and this refuses, naming the file.
 pub fn restore(state: &Path, out: &Path) -> Result<Sync> {
     let mut sync = Sync::default();
     if !state.exists() {
@@ -133,7 +138,7 @@ pub fn restore(state: &Path, out: &Path) -> Result<Sync> {
             Err(e) => return Err(io(&to)(e)),
         };
         // The run rewrites its profile.toml with the settings it runs with.
-        if here == bytes || rel == Path::new(TOP_FILES[0]) {
+        if here == bytes || rel == Path::new(TOP_FILES[0]) || rel.starts_with(EVALUATION_DIR) {
             continue;
         }
         if rel.file_name().is_some_and(|n| n == LATEST_FILE) {
@@ -225,7 +230,7 @@ fn relative(root: &Path, path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` to a temporary file beside `to`, then renames it over `to`.
-fn write_whole(to: &Path, bytes: &[u8]) -> Result<()> {
+pub(super) fn write_whole(to: &Path, bytes: &[u8]) -> Result<()> {
     let parent = to.parent().expect("a file has a folder");
     std::fs::create_dir_all(parent).map_err(io(parent))?;
     let tmp = to.with_extension("state-partial");
@@ -278,6 +283,8 @@ mod tests {
         fake_model(&out, "qnet_d", 3, false);
         fake_model(&out, "kind", 3, false);
         std::fs::write(out.join("profile.toml"), "x").unwrap();
+        std::fs::create_dir_all(out.join("evaluation/seed-1")).unwrap();
+        std::fs::write(out.join("evaluation/seed-1/random.json"), "{}").unwrap();
         let specs = [spec("qnet_im"), spec("qnet_d"), spec("kind")];
         let kept = kept_files(&out, &specs, &profile()).unwrap();
 
@@ -303,6 +310,7 @@ mod tests {
             }
         }
         assert!(kept.contains(&PathBuf::from("profile.toml")));
+        assert!(kept.contains(&PathBuf::from("evaluation/seed-1/random.json")), "the evaluation's records");
         assert!(!kept.contains(&PathBuf::from("training-data.json")), "only files that exist");
     }
 
@@ -357,6 +365,14 @@ mod tests {
             std::fs::read_to_string(ahead.join("models/qnet_im/seed-1/latest")).unwrap(),
             "checkpoints/episode-0003\n"
         );
+
+        // An evaluation record that differs is left as it is: records name their inputs.
+        std::fs::create_dir_all(state.join("evaluation/seed-1")).unwrap();
+        std::fs::write(state.join("evaluation/seed-1/qnet_im.json"), "older").unwrap();
+        std::fs::create_dir_all(fresh.join("evaluation/seed-1")).unwrap();
+        std::fs::write(fresh.join("evaluation/seed-1/qnet_im.json"), "newer").unwrap();
+        restore(&state, &fresh).unwrap();
+        assert_eq!(std::fs::read_to_string(fresh.join("evaluation/seed-1/qnet_im.json")).unwrap(), "newer");
 
         // Another run's weights under the same name.
         std::fs::write(fresh.join(rel("qnet_im", 1, PNET_FILE)), "other").unwrap();
