@@ -110,7 +110,7 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
             })
             .collect();
         if !per_episode.is_empty() {
-            let label = r.spec(name).map_or(name.to_string(), |s| s.label.clone());
+            let label = r.label(name);
             lines.push(LineSeries { name: label, points: per_episode, dashed: false });
         }
     }
@@ -142,7 +142,7 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
     // Table 2 as bars.
     let mut bars = Vec::new();
     for name in ["qnet_d", "qnet_im"] {
-        let label = r.spec(name).map_or(name.to_string(), |s| s.label.clone());
+        let label = r.label(name);
         for mode in ["G-D", "G", "D"] {
             bars.push(series(&format!("{label} {mode}"), f1_cells(r, name, mode)));
         }

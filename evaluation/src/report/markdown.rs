@@ -9,7 +9,7 @@ use super::figures::Figures;
 use super::paper_values as paper;
 use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
-use crate::protocol::{models, ModelSpec, Study};
+use crate::protocol::Study;
 use crate::test_set::PredictionSpread;
 use hri_common::{Action, NUM_ACTIONS};
 use hri_learner::stats::EpisodeStats;
@@ -82,16 +82,8 @@ impl Columns<'_> {
     }
 
     fn label(&self, model: &str) -> String {
-        model_label(&self.r.models, model)
+        self.r.label(model)
     }
-}
-
-/// How the report names `model`: as this run's results do, or, for a model
-/// left out of the run (`--models`) whose columns show `-`, as the protocol
-/// does, so a table's headers read alike whichever models ran.
-fn model_label(run: &[ModelSpec], model: &str) -> String {
-    let from = |specs: &[ModelSpec]| specs.iter().find(|s| s.name == model).map(|s| s.label.clone());
-    from(run).or_else(|| from(&models())).unwrap_or_else(|| model.to_string())
 }
 
 /// The whole REPORT.md.
@@ -651,17 +643,8 @@ fn training(md: &mut String, r: &ReportResults) {
 
 #[cfg(test)]
 mod tests {
-    use super::{backend_runs, episode_times, model_label, pnet_runs};
-    use crate::protocol::models;
+    use super::{backend_runs, episode_times, pnet_runs};
     use hri_learner::stats::EpisodeStats;
-
-    #[test]
-    fn a_model_left_out_of_the_run_is_named_as_the_protocol_names_it() {
-        let only_qnet_im: Vec<_> = models().into_iter().filter(|m| m.name == "qnet_im").collect();
-        assert_eq!(model_label(&only_qnet_im, "qnet_im"), "Qnet_im");
-        assert_eq!(model_label(&only_qnet_im, "qnet_d"), "Qnet_d");
-        assert_eq!(model_label(&[], "no-such-model"), "no-such-model");
-    }
 
     #[test]
     fn backend_runs_name_each_backend_with_its_episodes() {

@@ -4,7 +4,7 @@
 
 use crate::confusion::{Confusion, OneVsRest};
 use crate::live::LiveTally;
-use crate::protocol::{ModelSpec, Profile};
+use crate::protocol::{models, ModelSpec, Profile};
 use crate::test_set::PnetAccuracy;
 use hri_common::{Action, NUM_ACTIONS};
 use hri_learner::stats::EpisodeStats;
@@ -226,12 +226,38 @@ impl ReportResults {
     pub fn spec(&self, name: &str) -> Option<&ModelSpec> {
         self.models.iter().find(|m| m.name == name)
     }
+
+    /// How tables and plots name model `name`: as this run's specs do, or,
+    /// for a model left out of the run (`--models`) whose cells show `-`,
+    /// as the protocol does, so headers and legends read alike whichever
+    /// models ran.
+    pub fn label(&self, name: &str) -> String {
+        let from = |specs: &[ModelSpec]| specs.iter().find(|s| s.name == name).map(|s| s.label.clone());
+        from(&self.models).or_else(|| from(&models())).unwrap_or_else(|| name.to_string())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use Action::*;
+
+    #[test]
+    fn a_model_left_out_of_the_run_is_named_as_the_protocol_names_it() {
+        let r = ReportResults {
+            profile: Profile::quick(),
+            models: models().into_iter().filter(|m| m.name == "qnet_im").collect(),
+            backend: String::new(),
+            train_data: vec![],
+            test_data: vec![],
+            live_scenes: vec![],
+            seeds: vec![],
+            durations: Durations::default(),
+        };
+        assert_eq!(r.label("qnet_im"), "Qnet_im");
+        assert_eq!(r.label("qnet_d"), "Qnet_d");
+        assert_eq!(r.label("no-such-model"), "no-such-model");
+    }
 
     #[test]
     fn mean_and_spread_by_hand() {
