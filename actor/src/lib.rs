@@ -6,6 +6,8 @@
 //! - [`sim`]: the simulated public place: people, scene presets, the camera's
 //!   rendering, the human response model and the human-evaluator labeller;
 //! - [`policy`]: random and (epsilon-)greedy Qnet policies;
+//! - [`oracle`]: what a perfect predictor could know: forks of the hidden
+//!   world, the ceilings of every learned figure, the calibration targets;
 //! - [`record`]: running an environment with a policy into a dataset folder;
 //! - [`contact_sheet`]: one state's frames, action, events and label as a PNG;
 //! - [`toy_scene`]: a minimal synthetic world whose event rules are known,
@@ -17,6 +19,7 @@
 pub mod contact_sheet;
 pub mod env;
 pub mod fleet;
+pub mod oracle;
 pub mod policy;
 pub mod record;
 pub mod sim;

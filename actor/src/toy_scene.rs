@@ -79,15 +79,21 @@ impl ToyScene {
 
     /// The events that follow `action` in a scene (the table in the module docs).
     pub fn respond(&mut self, person: bool, action: Action) -> Events {
-        if !person {
-            return Events::default();
-        }
-        match action {
-            Action::Handshake => Events { handshake: true, eye_contact: true, smile: true },
-            Action::Wait => Events { handshake: false, eye_contact: self.rng.random_bool(0.5), smile: false },
-            Action::LookTowardsHuman | Action::WaveHand => {
-                Events { handshake: false, eye_contact: true, smile: self.rng.random_bool(0.5) }
-            }
+        toy_response(person, action, &mut self.rng)
+    }
+}
+
+/// The toy scene's response rule (the table in the module docs), drawing from
+/// `rng`: what the scene does and what the oracle forks.
+pub fn toy_response(person: bool, action: Action, rng: &mut impl Rng) -> Events {
+    if !person {
+        return Events::default();
+    }
+    match action {
+        Action::Handshake => Events { handshake: true, eye_contact: true, smile: true },
+        Action::Wait => Events { handshake: false, eye_contact: rng.random_bool(0.5), smile: false },
+        Action::LookTowardsHuman | Action::WaveHand => {
+            Events { handshake: false, eye_contact: true, smile: rng.random_bool(0.5) }
         }
     }
 }

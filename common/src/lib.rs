@@ -4,12 +4,14 @@
 //! - [`model`]: the paper's networks in candle (Pnet, the dual-stream Qnet), the
 //!   im2col convolution and the max-pool they are built from, greedy fusion, and
 //!   safetensors weights with stable names.
+//! - [`confusion`]: the decision metrics of Tables 2-3 (F1 and the rest) against evaluator labels.
 //! - [`reward`]: the reward function g (strict / neutral / kind / custom tables)
 //!   and the direct reward of the Qnet_d baseline.
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
 //! - [`fleet`]: the fleet's key space, wire format and messages (no sockets).
 //! - [`telemetry`]: the `tracing` set-up every binary uses.
 
+pub mod confusion;
 pub mod dataset;
 pub mod fleet;
 pub mod interaction;

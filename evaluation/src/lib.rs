@@ -13,7 +13,8 @@
 //!
 //! The binary `hri-report` (in `src/bin`) parses arguments and calls [`report::run_report`].
 
-pub mod confusion;
+/// Moved to `hri_common` so the oracle (`hri_actor::oracle`) scores its policies the same way.
+pub use hri_common::confusion;
 pub mod data;
 pub mod error;
 pub mod live;

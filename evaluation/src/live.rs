@@ -2,7 +2,7 @@
 //! a policy acts in the simulated place, and every step is scored the way the
 //! paper counts reward: the reference Pnet predicts e(t+1) from s(t) and a(t),
 //! and the neutral table (Table 4) turns the number of events predicted right
-//! into a reward. The same Pnet scores every policy, so the totals compare
+//! (under the profile's rounding) into a reward. The same Pnet scores every policy, so the totals compare
 //! the policies, not the Pnets.
 
 use crate::error::Result;
@@ -11,7 +11,7 @@ use hri_actor::policy::Policy;
 use hri_actor::record::{run_policy, RecordError};
 use hri_actor::sim::{SceneConfig, SimEnvironment};
 use hri_common::model::Pnet;
-use hri_common::reward::{correct_predictions, RewardTable};
+use hri_common::reward::{RewardTable, Rounding};
 use hri_common::{Action, Events, NUM_ACTIONS, NUM_EVENTS};
 use serde::{Deserialize, Serialize};
 
@@ -35,9 +35,16 @@ pub struct LiveTally {
 impl LiveTally {
     /// Adds one step: the executed action, what followed, and the reference
     /// Pnet's prediction of it.
-    pub fn add(&mut self, table: &RewardTable, action: Action, events: Events, predicted: [f32; NUM_EVENTS]) {
+    pub fn add(
+        &mut self,
+        table: &RewardTable,
+        rounding: Rounding,
+        action: Action,
+        events: Events,
+        predicted: [f32; NUM_EVENTS],
+    ) {
         self.steps += 1;
-        let correct = correct_predictions(predicted, events);
+        let correct = rounding.correct(predicted, events);
         self.by_correct[correct] += 1;
         self.total_reward += table.by_correct[correct] as f64;
         self.actions[action.index()] += 1;
@@ -86,7 +93,7 @@ impl LiveTally {
 }
 
 /// Runs `policy` for `steps` steps in `scene` (seeded with `seed`, so every
-/// policy meets the same arrivals) and scores each step with `pnet` and `table`.
+/// policy meets the same arrivals) and scores each step with `pnet`, `table` and `rounding`.
 pub fn live_evaluation(
     policy: &mut dyn Policy,
     scene: &SceneConfig,
@@ -95,13 +102,14 @@ pub fn live_evaluation(
     seed: u64,
     pnet: &Pnet,
     table: &RewardTable,
+    rounding: Rounding,
 ) -> Result<LiveTally> {
     let mut env = SimEnvironment::new(scene.clone(), frame_size, seed);
     let mut tally = LiveTally { scene: scene.name.clone(), ..Default::default() };
     run_policy(&mut env, policy, steps, &mut |step, _choice| {
         let predicted = nets::predictions(pnet, &[&step.state], &[step.action])
             .map_err(|e| RecordError::Sink(format!("scoring with the reference Pnet: {e}")))?;
-        tally.add(table, step.action, step.events, predicted[0]);
+        tally.add(table, rounding, step.action, step.events, predicted[0]);
         Ok(())
     })?;
     Ok(tally)
@@ -114,15 +122,16 @@ mod tests {
     #[test]
     fn tally_counts_reward_handshakes_and_actions_by_hand() {
         let t = RewardTable::NEUTRAL;
+        let h = Rounding::Half;
         let mut tally = LiveTally::default();
         let hs = Events { handshake: true, eye_contact: true, smile: false };
         let none = Events::default();
         // HS that worked, predicted all right: +1.
-        tally.add(&t, Action::Handshake, hs, [0.9, 0.8, 0.1]);
+        tally.add(&t, h, Action::Handshake, hs, [0.9, 0.8, 0.1]);
         // HS that failed, Pnet predicted a handshake and eye contact: #C = 1 (smile) -> 0.
-        tally.add(&t, Action::Handshake, none, [0.9, 0.8, 0.1]);
+        tally.add(&t, h, Action::Handshake, none, [0.9, 0.8, 0.1]);
         // W, nothing happened, Pnet predicted eye contact, handshake and smile: #C = 0 -> -0.1.
-        tally.add(&t, Action::Wait, none, [0.7, 0.7, 0.7]);
+        tally.add(&t, h, Action::Wait, none, [0.7, 0.7, 0.7]);
         assert_eq!(tally.steps, 3);
         // The table holds f32: -0.1 is -0.1 only to f32 precision.
         assert!((tally.total_reward - 0.9).abs() < 1e-6, "{}", tally.total_reward);
@@ -136,5 +145,14 @@ mod tests {
         assert_eq!((both.steps, both.handshakes_attempted, both.handshakes_successful), (6, 4, 2));
         assert!((both.total_reward - 1.8).abs() < 1e-6);
         assert_eq!(both.action_shares(), [2.0 / 6.0, 0.0, 0.0, 4.0 / 6.0]);
+
+        // One-decimal rounding counts only confident predictions: the first
+        // step's 0.9 and 0.8 are no longer right (#C = 1: the smile's 0.1 is
+        // not below 0.05 either, so #C = 0 -> -0.1); 0.97 / 0.96 / 0.01 is.
+        let mut strict = LiveTally::default();
+        strict.add(&t, Rounding::OneDecimal, Action::Handshake, hs, [0.9, 0.8, 0.1]);
+        strict.add(&t, Rounding::OneDecimal, Action::Handshake, hs, [0.97, 0.96, 0.01]);
+        assert_eq!(strict.by_correct, [1, 0, 0, 1]);
+        assert!((strict.total_reward - 0.9).abs() < 1e-6, "{}", strict.total_reward);
     }
 }

@@ -14,8 +14,8 @@
 //! sees the same experiences and meets the same people.
 
 use crate::error::{EvalError, Result};
-use hri_common::reward::{RewardMode, RewardTable};
-use hri_learner::TrainConfig;
+use hri_common::reward::{RewardMode, RewardTable, Rounding};
+use hri_learner::{PnetLoss, TrainConfig};
 use serde::{Deserialize, Serialize};
 
 /// Which comparison a model belongs to.
@@ -45,7 +45,7 @@ pub struct ModelSpec {
 
 /// The protocol's models, in the order the report lists them.
 pub fn models() -> Vec<ModelSpec> {
-    let intrinsic = |table| RewardMode::Intrinsic { table };
+    let intrinsic = RewardMode::intrinsic;
     let mut out = vec![
         ModelSpec {
             name: "qnet_im".into(),
@@ -109,6 +109,13 @@ pub struct Profile {
     pub minibuffer_size: usize,
     /// Pnet's SGD learning rate (0.00025).
     pub pnet_lr: f64,
+    /// Pnet's BCE over a minibatch: `sum` (the author's code; the paper's
+    /// reading) or `mean`.
+    pub pnet_loss: PnetLoss,
+    /// How the intrinsic reward compares Pnet's outputs with the labels:
+    /// `one-decimal` (paper 4.3, read literally) or `half`. Every intrinsic
+    /// model and the live reward use it.
+    pub rounding: Rounding,
     /// Qnet's RMSprop learning rate (0.00025).
     pub qnet_lr: f64,
     /// Seeds the recorded data, the test set and the live scenes.
@@ -121,8 +128,10 @@ pub struct Profile {
 
 impl Profile {
     /// Minutes on two cores: enough to exercise every table and plot; the
-    /// numbers say little. Learning rates are raised (Pnet 0.05, RMSprop
-    /// 0.001, as the learning test uses) so that 3 short episodes move the nets at all.
+    /// numbers say little. The paper's reading of the reward and the loss;
+    /// learning rates raised (Pnet 0.002 on the summed loss, which is 0.05 on
+    /// the mean, RMSprop 0.001, as the learning test uses) so that 3 short
+    /// episodes move the nets at all.
     pub fn quick() -> Profile {
         Profile {
             name: "quick".into(),
@@ -133,7 +142,9 @@ impl Profile {
             episodes: 3,
             replays_per_episode: 1,
             minibuffer_size: 100,
-            pnet_lr: 0.05,
+            pnet_lr: 0.002,
+            pnet_loss: PnetLoss::Sum,
+            rounding: Rounding::OneDecimal,
             qnet_lr: 0.001,
             data_seed: 1,
             seeds: vec![1, 2],
@@ -143,7 +154,9 @@ impl Profile {
 
     /// The paper's settings: 198x198 frames, 13,938 recorded steps (4,646 per
     /// scene), 560 test steps and 600 live steps per scene, 14 episodes of
-    /// 10 x 2000 transition updates, both learning rates 0.00025, one seed.
+    /// 10 x 2000 transition updates, both learning rates 0.00025, Pnet's loss
+    /// summed over the minibatch and the reward rounded to one decimal (the
+    /// paper's words and the author's code), one seed.
     pub fn paper() -> Profile {
         Profile {
             name: "paper".into(),
@@ -155,6 +168,8 @@ impl Profile {
             replays_per_episode: 10,
             minibuffer_size: 2000,
             pnet_lr: 0.00025,
+            pnet_loss: PnetLoss::Sum,
+            rounding: Rounding::OneDecimal,
             qnet_lr: 0.00025,
             data_seed: 1,
             seeds: vec![1],
@@ -191,7 +206,8 @@ impl Profile {
             replays_per_episode: self.replays_per_episode,
             minibuffer_size: self.minibuffer_size,
             pnet_lr: self.pnet_lr,
-            reward: model.reward,
+            pnet_loss: self.pnet_loss,
+            reward: model.reward.with_rounding(self.rounding),
             seed,
             ..TrainConfig::default()
         };
@@ -246,7 +262,7 @@ mod tests {
             .iter()
             .filter(|m| m.studies.contains(&Study::Penalty))
             .map(|m| match m.reward {
-                RewardMode::Intrinsic { table } => (m.penalty.unwrap(), table.by_correct),
+                RewardMode::Intrinsic { table, .. } => (m.penalty.unwrap(), table.by_correct),
                 RewardMode::Direct => panic!("direct reward in the sweep"),
             })
             .collect();
@@ -266,6 +282,10 @@ mod tests {
         let c = p.train_config(&models()[0], 1);
         assert_eq!(p.episodes as usize * c.transitions_per_episode(), 280_000);
         assert_eq!((c.pnet_lr, c.qnet_rmsprop.lr, c.frame_size), (0.00025, 0.00025, 198));
+        assert_eq!((c.pnet_loss, c.reward.rounding()), (PnetLoss::Sum, Some(Rounding::OneDecimal)));
+        // The first paper report's profile names what it ran with.
+        let old: Profile = toml::from_str(include_str!("../../docs/paper-report/first-run/profile.toml")).unwrap();
+        assert_eq!((old.pnet_loss, old.rounding), (PnetLoss::Mean, Rounding::Half));
         assert_eq!(p.train_steps_per_scene * 3, 13_938);
         p.validate().unwrap();
         Profile::quick().validate().unwrap();

@@ -67,7 +67,7 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let stderr = ok(&report(&["--profile", "quick", "--out", out.to_str().unwrap()]));
-    assert!(stderr.contains("stage=\"1/36\"") && stderr.contains("stage=\"36/36\""), "progress is shown");
+    assert!(stderr.contains("stage=\"1/37\"") && stderr.contains("stage=\"37/37\""), "progress is shown");
 
     let r = read_results(&out);
     let p = Profile::quick();
@@ -127,19 +127,52 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
         }
         assert_eq!(im.pnet_test_per_episode.len() as u64, p.episodes);
         assert_eq!(im.live_reward_per_episode.len() as u64, p.episodes);
+        // Every model is compared with the oracle policy of its own objective.
+        for m in &s.models {
+            unit(&format!("{}'s agreement with its oracle policy", m.model), m.oracle_agreement.unwrap());
+        }
         check_decisions("random", &s.random.decisions, test_steps);
         assert_eq!(s.random.live.iter().map(|t| t.steps).sum::<u64>() as usize, 3 * p.live_steps_per_scene);
     }
 
+    // The oracle forked the test set itself (its labels are the recorded ones),
+    // with one objective per model: each model's reward under the profile's rounding.
+    let o = r.oracle.as_ref().expect("a simulated test set has an oracle section");
+    assert_eq!(o.pooled.states as u64, test_steps);
+    assert_eq!(o.scenes.len(), 3);
+    for spec in models() {
+        let policy = o.policy_of(&spec).unwrap_or_else(|| panic!("no oracle policy for {}", spec.name));
+        assert_eq!(policy.reward, spec.reward.with_rounding(p.rounding));
+        assert_eq!(policy.actions.len() as u64, test_steps);
+        unit("oracle F1", policy.f1_micro().unwrap());
+    }
+    let best = &o.pooled.predictability.best;
+    for v in [best.all].iter().chain(&best.events) {
+        unit("best possible accuracy", *v);
+    }
+
     // REPORT.md holds every table and links every figure, and each figure is a valid PNG.
     let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
-    for heading in
-        ["## Table 1", "## Table 2", "## Table 3", "## Figure 5", "## Figure 11a", "## Figure 11b", "## Settings"]
-    {
+    for heading in [
+        "## Ceilings: the oracle on the test set",
+        "## Table 1",
+        "## Table 2",
+        "## Table 3",
+        "## Figure 5",
+        "## Figure 11a",
+        "## Figure 11b",
+        "## Settings",
+    ] {
         assert!(md.contains(heading), "REPORT.md lacks {heading}");
     }
     // Table 1 says what Pnet predicts, not only how often it is right.
-    for line in ["| event | mean prediction |", "its most frequent rounded prediction"] {
+    for line in [
+        "| event | mean prediction |",
+        "its most frequent rounded prediction",
+        "best possible (the oracle)",
+        "model's agreement with it",
+        "reward rounding (every intrinsic model and the live reward) | one-decimal",
+    ] {
         assert!(md.contains(line), "REPORT.md lacks {line}");
     }
     let links: Vec<&str> =

@@ -39,7 +39,10 @@ pub const PNET_FILE: &str = "pnet.safetensors";
 pub const QNET_FILE: &str = "qnet.safetensors";
 pub const QNET_TARGET_FILE: &str = "qnet_target.safetensors";
 const FORMAT: &str = "hri-checkpoint";
-const FORMAT_VERSION: u32 = 1;
+/// 2: the configuration names `pnet_loss` and the intrinsic reward's
+/// `rounding`. Version 1 files are read as what they ran with: the BCE
+/// averaged over the minibatch and rewards rounded at 0.5 ([`upgrade_v1`]).
+const FORMAT_VERSION: u32 = 2;
 
 /// One checkpoint in memory.
 #[derive(Debug, Clone, PartialEq)]
@@ -158,8 +161,7 @@ pub fn load_latest(out: &Path) -> Result<Option<Checkpoint>> {
 pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     let trainer_path = dir.join(TRAINER_FILE);
     let bytes = std::fs::read(&trainer_path).map_err(io(&trainer_path))?;
-    let t: TrainerFile =
-        serde_json::from_slice(&bytes).map_err(|e| bad(&trainer_path, format!("not a trainer file: {e}")))?;
+    let t = read_trainer_file(&bytes).map_err(|e| bad(&trainer_path, e))?;
     if t.format != FORMAT || t.format_version != FORMAT_VERSION {
         return Err(bad(
             &trainer_path,
@@ -212,6 +214,34 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     })
 }
 
+/// Parses a trainer file, upgrading a version 1 file first.
+fn read_trainer_file(bytes: &[u8]) -> std::result::Result<TrainerFile, String> {
+    let mut value: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| format!("not a trainer file: {e}"))?;
+    if value.get("format").and_then(|f| f.as_str()) == Some(FORMAT)
+        && value.get("format_version").and_then(|v| v.as_u64()) == Some(1)
+    {
+        upgrade_v1(&mut value);
+    }
+    serde_json::from_value(value).map_err(|e| format!("not a trainer file: {e}"))
+}
+
+/// A version 1 trainer file's configuration names neither `pnet_loss` nor
+/// the reward's `rounding`, and meant the BCE averaged over the minibatch and
+/// rounding at 0.5: those are written in, so that resuming it with today's
+/// defaults (summed, one decimal) is refused as another configuration rather
+/// than taken for the same.
+fn upgrade_v1(value: &mut serde_json::Value) {
+    if let Some(config) = value.get_mut("config").and_then(|c| c.as_object_mut()) {
+        config.entry("pnet_loss").or_insert("mean".into());
+        if let Some(reward) = config.get_mut("reward").and_then(|r| r.as_object_mut()) {
+            if reward.get("kind").and_then(|k| k.as_str()) == Some("intrinsic") {
+                reward.entry("rounding").or_insert("half".into());
+            }
+        }
+    }
+    value["format_version"] = FORMAT_VERSION.into();
+}
+
 /// Histories written before `EpisodeStats::backend` existed name no backend.
 /// Every episode's checkpoint is kept and names the backend that wrote it,
 /// right after training that episode, so the gap is filled from the sibling
@@ -235,6 +265,30 @@ mod tests {
 
     fn episode(e: u64, backend: Option<&str>) -> EpisodeStats {
         EpisodeStats { backend: backend.map(str::to_string), ..EpisodeStats::blank(e) }
+    }
+
+    #[test]
+    fn a_version_1_trainer_file_reads_as_the_mean_loss_and_half_rounding_it_ran_with() {
+        let file = |version: u32, config: serde_json::Value| {
+            serde_json::json!({
+                "format": FORMAT, "format_version": version, "backend": "candle-cpu",
+                "progress": TrainerProgress::default(), "config": config, "history": [],
+            })
+            .to_string()
+        };
+        let v1 =
+            serde_json::json!({ "reward": { "kind": "intrinsic", "table": { "by_correct": [-0.1, 0.0, 0.0, 1.0] } } });
+        let t = read_trainer_file(file(1, v1).as_bytes()).unwrap();
+        assert_eq!(t.format_version, FORMAT_VERSION);
+        assert_eq!(t.config.pnet_loss, crate::PnetLoss::Mean);
+        assert_eq!(t.config.reward.rounding(), Some(hri_common::reward::Rounding::Half));
+        // A direct-reward file gains no rounding; today's files keep theirs.
+        let direct =
+            read_trainer_file(file(1, serde_json::json!({ "reward": { "kind": "direct" } })).as_bytes()).unwrap();
+        assert_eq!((direct.config.pnet_loss, direct.config.reward.rounding()), (crate::PnetLoss::Mean, None));
+        let today = serde_json::to_value(TrainConfig::default()).unwrap();
+        let t = read_trainer_file(file(FORMAT_VERSION, today).as_bytes()).unwrap();
+        assert_eq!(t.config, TrainConfig::default());
     }
 
     #[test]

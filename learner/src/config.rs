@@ -27,6 +27,32 @@ impl Default for RmsPropConfig {
     }
 }
 
+/// How Pnet's BCE is reduced over a minibatch before its SGD step. Over the
+/// three events it is always the mean (eq. 8); over the minibatch the paper
+/// is silent. The author's MDQN training loop
+/// (`Learning-Phase/NeuralQLearner.lua` in
+/// ahq1993/Multimodal-Deep-Q-Network-for-Social-Human-Robot-Interaction)
+/// accumulates one backward pass per sample into the gradient and steps once,
+/// never dividing by the minibatch size: a sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PnetLoss {
+    /// Summed over the minibatch: the author's code, and the paper's reading.
+    Sum,
+    /// Averaged over the minibatch: a step 1/|m| of the sum's (what this
+    /// project did before `pnet_loss` was a setting).
+    Mean,
+}
+
+impl PnetLoss {
+    pub fn name(self) -> &'static str {
+        match self {
+            PnetLoss::Sum => "sum",
+            PnetLoss::Mean => "mean",
+        }
+    }
+}
+
 /// Everything Algorithm 1's learning phase needs to know.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -41,8 +67,10 @@ pub struct TrainConfig {
     pub minibatch_size: usize,
     /// γ (0.9).
     pub gamma: f32,
-    /// Pnet's plain SGD learning rate (0.00025), on the BCE averaged over batch and events.
+    /// Pnet's plain SGD learning rate (0.00025).
     pub pnet_lr: f64,
+    /// Pnet's BCE over the minibatch: summed (the author's code) or averaged.
+    pub pnet_loss: PnetLoss,
     /// Qnet's optimiser, one per stream.
     pub qnet_rmsprop: RmsPropConfig,
     /// TD errors are clipped to [-td_clip, td_clip] (1).
@@ -64,6 +92,7 @@ impl Default for TrainConfig {
             minibatch_size: 25,
             gamma: 0.9,
             pnet_lr: 0.00025,
+            pnet_loss: PnetLoss::Sum,
             qnet_rmsprop: RmsPropConfig::default(),
             td_clip: 1.0,
             target_sync_every: 1,
@@ -83,7 +112,7 @@ impl TrainConfig {
                 self.frame_size
             )));
         }
-        if let RewardMode::Intrinsic { table } = &self.reward {
+        if let RewardMode::Intrinsic { table, .. } = &self.reward {
             if table.by_correct.iter().any(|r| !r.is_finite()) {
                 return Err(LearnerError::Config(format!(
                     "reward table values must be finite, got {:?}",
@@ -139,7 +168,16 @@ mod tests {
         assert_eq!((c.gamma, c.pnet_lr, c.td_clip, c.target_sync_every), (0.9, 0.00025, 1.0, 1));
         assert_eq!(c.qnet_rmsprop, RmsPropConfig { lr: 0.00025, decay: 0.95, epsilon: 0.01 });
         assert_eq!(c.transitions_per_episode(), 20_000);
+        assert_eq!(c.pnet_loss, PnetLoss::Sum);
+        assert_eq!(c.reward.rounding(), Some(hri_common::reward::Rounding::OneDecimal));
         c.validate().unwrap();
+        // Missing keys keep the paper's values, these two as well (a version 1
+        // checkpoint is upgraded before it is read: checkpoint.rs).
+        let partial: TrainConfig = serde_json::from_str(
+            r#"{"reward": {"kind": "intrinsic", "table": {"by_correct": [-0.1, 0.0, 0.0, 1.0]}}}"#,
+        )
+        .unwrap();
+        assert_eq!(partial, TrainConfig::default());
     }
 
     #[test]
@@ -149,7 +187,7 @@ mod tests {
         let c = TrainConfig { frame_size: 64, ..Default::default() };
         assert!(c.validate().unwrap_err().to_string().contains("smallest size that works is 100"));
         let c = TrainConfig {
-            reward: RewardMode::Intrinsic { table: hri_common::reward::RewardTable::neutral_with_penalty(f32::NAN) },
+            reward: RewardMode::intrinsic(hri_common::reward::RewardTable::neutral_with_penalty(f32::NAN)),
             ..Default::default()
         };
         assert!(c.validate().unwrap_err().to_string().contains("finite"));

@@ -26,5 +26,5 @@ pub mod replay_service;
 pub mod stats;
 pub mod trainer;
 
-pub use config::{RmsPropConfig, TrainConfig};
+pub use config::{PnetLoss, RmsPropConfig, TrainConfig};
 pub use error::{LearnerError, Result};

@@ -61,13 +61,14 @@ pub struct PnetTape {
     pub minibatches: Vec<TapedMinibatch>,
 }
 
-/// What Pnet's training depends on: `config` with its reward table replaced by
-/// the neutral one. Every other setting is kept, so a tape is only shared
-/// between models that differ in nothing else.
+/// What Pnet's training depends on: `config` with its reward table and
+/// rounding replaced by fixed ones (Pnet learns from BCE, never from the
+/// reward). Every other setting is kept, so a tape is only shared between
+/// models that differ in nothing else.
 pub fn pnet_settings(config: &TrainConfig) -> Option<TrainConfig> {
     match config.reward {
         RewardMode::Intrinsic { .. } => {
-            Some(TrainConfig { reward: RewardMode::Intrinsic { table: RewardTable::NEUTRAL }, ..config.clone() })
+            Some(TrainConfig { reward: RewardMode::intrinsic(RewardTable::NEUTRAL), ..config.clone() })
         }
         RewardMode::Direct => None,
     }
@@ -213,7 +214,7 @@ mod tests {
     use hri_common::{Action, Events, State};
 
     fn config(table: RewardTable) -> TrainConfig {
-        TrainConfig { reward: RewardMode::Intrinsic { table }, ..TrainConfig::default() }
+        TrainConfig { reward: RewardMode::intrinsic(table), ..TrainConfig::default() }
     }
 
     fn transition(index: u32, smile: bool) -> Transition {

@@ -245,18 +245,18 @@ impl<B: LearnerBackend> Trainer<B> {
         let terminal: Vec<bool> = batch.iter().map(|t| t.terminal).collect();
         let mut recorded = None;
         let rewards: Vec<f32> = match cfg.reward {
-            RewardMode::Intrinsic { table } => {
+            RewardMode::Intrinsic { table, rounding } => {
                 let (loss, predicted): (f32, Cow<[[f32; NUM_EVENTS]]>) = match taped {
                     Some(t) => (t.loss, Cow::Borrowed(&t.predicted)),
                     None => {
-                        let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr)?;
+                        let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr, cfg.pnet_loss)?;
                         // Algorithm 1 line 20: rewards from the Pnet just updated.
                         (loss, Cow::Owned(self.backend.pnet_predict(&uploaded)?))
                     }
                 };
                 let events: Vec<_> = batch.iter().map(|t| t.events).collect();
                 acc.pnet(loss, &predicted, &events);
-                let rewards = predicted.iter().zip(&events).map(|(p, e)| table.reward(*p, *e)).collect();
+                let rewards = predicted.iter().zip(&events).map(|(p, e)| table.reward(*p, *e, rounding)).collect();
                 if record {
                     recorded = Some(TapedMinibatch {
                         keys: batch.iter().map(|t| t.key).collect(),
@@ -323,8 +323,12 @@ pub(crate) fn check_replaying_equals_own_training<B: LearnerBackend>(new_backend
             replays_per_episode: 2,
             minibuffer_size: 50,
             minibatch_size: 25,
-            pnet_lr: 0.05,
-            reward: RewardMode::Intrinsic { table },
+            // 0.05 on the mean, as the learning test: the summed loss (the default) takes 1/25 of it.
+            pnet_lr: 0.002,
+            // Rounded at 0.5: on these random events no Pnet is confident, so
+            // one-decimal rounding would give every table the same -0.1 and
+            // the check below that the tables differ would be vacuous.
+            reward: RewardMode::intrinsic(table).with_rounding(hri_common::reward::Rounding::Half),
             seed: 5,
             ..TrainConfig::default()
         };

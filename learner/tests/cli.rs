@@ -112,7 +112,8 @@ fn shipped_configs_parse_and_keep_the_papers_schedule() {
     let cfg: hri_learner::TrainConfig = toml::from_str(include_str!("../configs/toy-fast.toml")).unwrap();
     cfg.validate().unwrap();
     let paper = hri_learner::TrainConfig::default();
-    assert_eq!((cfg.pnet_lr, cfg.qnet_rmsprop.lr), (0.05, 0.001));
+    assert_eq!((cfg.pnet_lr, cfg.qnet_rmsprop.lr), (0.002, 0.001));
+    assert_eq!(cfg.pnet_loss, hri_learner::PnetLoss::Sum);
     assert_eq!(cfg.qnet_rmsprop.decay, paper.qnet_rmsprop.decay);
     assert_eq!((cfg.minibuffer_size, cfg.minibatch_size, cfg.gamma), (2000, 25, 0.9));
 }

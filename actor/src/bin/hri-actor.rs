@@ -7,6 +7,8 @@ use hri_actor::env::playback::DatasetPlayback;
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::env::Environment;
 use hri_actor::fleet::{run_actor, ActorRun, EpsilonSchedule, EpsilonScope};
+use hri_actor::oracle::table::{calibration_lines, scene_lines};
+use hri_actor::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings};
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
 use hri_actor::record::{record, summary_lines};
 use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
@@ -153,6 +155,28 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         readout_s: u64,
     },
+    /// What a perfect predictor could know of a scene: fork the hidden world
+    /// of each random-policy state many times per action (nothing rendered)
+    /// and print the best possible accuracies, each reward's best policy and
+    /// the calibration targets (docs/simulator.md).
+    Oracle {
+        /// Scenes (presets or TOML files); all three presets when left out.
+        #[arg(long = "scene")]
+        scenes: Vec<String>,
+        /// Random-policy states per scene (the paper's test set: 560).
+        #[arg(long, default_value_t = 560)]
+        steps: usize,
+        /// Forks per state and action (an even number: half estimate, half score).
+        #[arg(long, default_value_t = 64)]
+        forks: usize,
+        /// Seeds the scene and the policy, as `test-set --seed` does; several
+        /// (`--seed 1 --seed 2`) pool their runs' states.
+        #[arg(long = "seed", default_values_t = [1u64])]
+        seeds: Vec<u64>,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Print a scene preset's TOML, to copy and edit for your own place.
     Scene {
         /// A preset name, or a TOML file to check.
@@ -255,6 +279,37 @@ fn run(cli: Cli) -> Result<()> {
                 anyhow::Ok(summary)
             })?;
             println!("{}", summary.to_line());
+            Ok(())
+        }
+        Command::Oracle { scenes, steps, forks, seeds, json } => {
+            if forks < 2 || forks % 2 != 0 {
+                bail!("--forks must be an even number of at least 2, got {forks}");
+            }
+            if steps == 0 {
+                bail!("--steps must be at least 1");
+            }
+            let scenes = if scenes.is_empty() { PRESETS.iter().map(|(n, _)| n.to_string()).collect() } else { scenes };
+            let configs = scenes.iter().map(|s| SceneConfig::load(s)).collect::<Result<Vec<_>, _>>()?;
+            let mut oracles = Vec::new();
+            for config in &configs {
+                let started = std::time::Instant::now();
+                let states: Vec<_> =
+                    seeds.iter().flat_map(|&seed| fork_scene(config, &OracleSettings { steps, forks, seed })).collect();
+                let o = analyse(&config.name, &states, forks, &objectives_to_print());
+                for line in scene_lines(&o) {
+                    println!("{line}");
+                }
+                println!("  ({:.1} s)\n", started.elapsed().as_secs_f64());
+                oracles.push(o);
+            }
+            for line in calibration_lines(&oracles) {
+                println!("{line}");
+            }
+            if let Some(path) = json {
+                std::fs::write(&path, serde_json::to_string_pretty(&oracles)?)
+                    .with_context(|| format!("failed to write {}", path.display()))?;
+                println!("wrote {}", path.display());
+            }
             Ok(())
         }
         Command::Scene { name } => {

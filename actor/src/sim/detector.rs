@@ -28,9 +28,12 @@ pub fn detect_events(frames: &[FrameView], touched: bool) -> Events {
             if !face_detectable(view, p) {
                 continue;
             }
-            events.eye_contact |= p.facing == Facing::Robot;
-            // A smile shows on a face turned to the camera or in profile.
-            events.smile |= p.smiling && matches!(p.facing, Facing::Robot | Facing::Side);
+            let frontal = p.facing == Facing::Robot;
+            events.eye_contact |= frontal;
+            // OpenCV's smile cascade (haarcascade_smile) is searched inside
+            // the faces its frontal-face cascade finds (paper 4.2: "OpenCV
+            // based models"): a smile in profile, at a companion, is not one.
+            events.smile |= p.smiling && frontal;
         }
     }
     events

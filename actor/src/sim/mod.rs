@@ -5,6 +5,7 @@
 //! - [`scene_config`]: a place as a TOML file (presets in `actor/scenes/`);
 //! - [`person`]: a person's position, trajectory, gaze, activity and hidden engagement;
 //! - [`world`]: the crowd and the robot's head, second by second;
+//! - [`hidden`]: the world stepped as the environment steps it, without rendering;
 //! - [`response`]: the human response model (`docs/simulator.md`);
 //! - [`camera`], [`background`], [`render`]: the frames the robot sees;
 //! - [`detector`]: the event detector that reads them;
@@ -16,6 +17,7 @@ pub mod background;
 pub mod camera;
 pub mod detector;
 pub mod evaluator;
+pub mod hidden;
 pub mod person;
 pub mod render;
 pub mod response;
@@ -23,22 +25,20 @@ pub mod scene_config;
 pub mod world;
 
 use crate::env::{EnvError, Environment, Observation, Outcome};
+use hidden::HiddenSim;
 use hri_common::{Action, State};
 use render::{FrameView, Renderer};
 pub use scene_config::{SceneConfig, SceneConfigError, PRESETS};
-use world::{HeadGoal, World, SECONDS_PER_STEP};
+use world::World;
 
 /// The simulated place as an actor's environment: states of 8 gray + 8 depth
 /// frames, one per second, the events the detector finds in the next state,
-/// the evaluator's label on every state.
+/// the evaluator's label on every state. It is the hidden world
+/// ([`HiddenSim`]) seen through a camera ([`Renderer`]).
 pub struct SimEnvironment {
-    world: World,
+    hidden: HiddenSim,
     renderer: Renderer,
     frame_size: usize,
-    steps_per_episode: usize,
-    step_in_episode: usize,
-    started: bool,
-    frames: Vec<FrameView>,
 }
 
 impl SimEnvironment {
@@ -46,46 +46,26 @@ impl SimEnvironment {
     /// frames and events, byte for byte, for the same actions.
     pub fn new(config: SceneConfig, frame_size: usize, seed: u64) -> SimEnvironment {
         let renderer = Renderer::new(&config, frame_size, seed);
-        let steps_per_episode = config.episode.steps;
-        SimEnvironment {
-            world: World::new(config, seed),
-            renderer,
-            frame_size,
-            steps_per_episode,
-            step_in_episode: 0,
-            started: false,
-            frames: Vec::with_capacity(SECONDS_PER_STEP),
-        }
+        SimEnvironment { hidden: HiddenSim::new(config, seed), renderer, frame_size }
     }
 
     pub fn config(&self) -> &SceneConfig {
-        self.world.config()
+        self.hidden.config()
     }
 
     /// The hidden world, for tests and inspection; never shown to the nets.
     pub fn world(&self) -> &World {
-        &self.world
+        self.hidden.world()
     }
 
     /// The frames of the last state observed (its hidden truth, frame by frame).
     pub fn last_frames(&self) -> &[FrameView] {
-        &self.frames
-    }
-
-    /// Lets `SECONDS_PER_STEP` seconds pass with the head doing `goal`,
-    /// keeping each second's frame view.
-    fn run_seconds(&mut self, goal: HeadGoal) {
-        self.frames.clear();
-        for _ in 0..SECONDS_PER_STEP {
-            self.world.tick(goal);
-            self.frames.push(self.world.view());
-        }
+        self.hidden.frames()
     }
 
     fn observe(&mut self) -> Observation {
         let state = self.render();
-        let label = Some(evaluator::evaluator_label(&self.frames));
-        Observation { state, label }
+        Observation { state, label: Some(self.hidden.label()) }
     }
 
     /// Renders the kept frame views as a state. Private: each call draws sensor
@@ -93,7 +73,7 @@ impl SimEnvironment {
     fn render(&mut self) -> State {
         let mut state = State::blank(self.frame_size);
         let n = self.frame_size * self.frame_size;
-        for (i, view) in self.frames.iter().enumerate() {
+        for (i, view) in self.hidden.frames().iter().enumerate() {
             self.renderer.render_frame(view, &mut state.gray[i * n..(i + 1) * n], &mut state.depth[i * n..(i + 1) * n]);
         }
         state
@@ -106,28 +86,17 @@ impl Environment for SimEnvironment {
     }
 
     fn reset(&mut self) -> Result<Observation, EnvError> {
-        self.world.reset();
-        self.step_in_episode = 0;
-        self.started = true;
-        self.run_seconds(HeadGoal::Hold);
+        self.hidden.reset();
         Ok(self.observe())
     }
 
     fn step(&mut self, action: Action) -> Result<Outcome, EnvError> {
-        if !self.started {
+        if !self.hidden.started() {
             return Err(EnvError::Protocol("step before reset".into()));
         }
-        let plan = self.world.begin_step(action);
-        self.run_seconds(plan.head);
-        let events = detector::detect_events(&self.frames, plan.handshake_by.is_some());
-        self.world.end_step(&plan);
-        self.step_in_episode += 1;
-        let terminal = self.step_in_episode >= self.steps_per_episode;
-        if terminal {
-            self.started = false;
-        }
-        let next = if terminal { None } else { Some(self.observe()) };
-        Ok(Outcome { executed: action, events, terminal, next })
+        let out = self.hidden.step(action);
+        let next = if out.terminal { None } else { Some(self.observe()) };
+        Ok(Outcome { executed: action, events: out.events, terminal: out.terminal, next })
     }
 }
 

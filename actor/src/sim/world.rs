@@ -46,6 +46,9 @@ pub struct StepPlan {
     pub handshake_by: Option<u32>,
 }
 
+/// Cloning a world copies its random stream too: [`World::fork`] gives a copy
+/// its own.
+#[derive(Clone)]
 pub struct World {
     config: SceneConfig,
     pub people: Vec<Person>,
@@ -81,6 +84,17 @@ impl World {
 
     pub fn config(&self) -> &SceneConfig {
         &self.config
+    }
+
+    /// A copy of this instant of the world that draws from its own random
+    /// stream `fork`: what could happen next, one of many ways (the oracle).
+    /// Forks with different numbers differ in every later draw; the world
+    /// itself is untouched.
+    pub fn fork(&self, fork: u64) -> World {
+        let mut copy = self.clone();
+        copy.rng = ChaCha8Rng::seed_from_u64(fork);
+        copy.rng.set_stream(0x666f_726b); // "fork"
+        copy
     }
 
     /// Empties the place and lets it fill for the configured warm-up, head straight ahead.
@@ -132,16 +146,16 @@ impl World {
             let p = &self.people[i];
             let targeted = Some(p.id) == target;
             let d = p.distance();
+            let looking = p.facing() == Facing::Robot;
             let gain = if targeted {
-                model::attention_gain(action, zone(d))
+                model::attention_gain(action, zone(d), looking)
             } else if d <= model::SENSE_RANGE_M {
                 model::bystander_gain(action, zone(d))
             } else {
                 0.0
             };
             let habit = if targeted { model::habituation(p, action, step) } else { 1.0 };
-            let attend = gain * model::receptiveness(p) * model::engagement_factor(p.engagement) * habit;
-            let looking = p.facing() == Facing::Robot;
+            let attend = gain * model::receptiveness(p, action) * habit;
             let hand = if targeted && action == Action::Handshake {
                 model::handshake_probability(p, looking, step)
             } else {
@@ -258,7 +272,16 @@ impl World {
                     if dist <= p.speed {
                         (p.x, p.y) = p.goal;
                         match p.intent {
-                            Intent::Approaching => p.intent = Intent::InFront,
+                            Intent::Approaching => {
+                                p.intent = Intent::InFront;
+                                // A party came to see the robot: its engaged members
+                                // end their conversation and turn to it; the others
+                                // keep talking (Fig. 6(c): "a discussion between two
+                                // people, standing in front of the robot").
+                                if p.activity == Activity::Talking && model::ends_conversation_in_front(p) {
+                                    p.activity = Activity::Free;
+                                }
+                            }
                             Intent::Lingering => {
                                 p.arrived = true;
                                 if let Some((cx, _)) = p.party_centre {
@@ -495,8 +518,9 @@ mod tests {
             attended(&mut w, Action::WaveHand);
             after_break += attended(&mut w, Action::LookTowardsHuman) as usize;
         }
-        // Expected: 0.55 x 0.88 = 0.48 at first, 1/8 of that at the 4th, back after the break.
-        assert!((150..240).contains(&first), "{first}");
+        // Expected: 0.95 at first (LTH fits a person in front), 0.1^3 of that
+        // at the 4th in a row, back after the break.
+        assert!((360..=395).contains(&first), "{first}");
         assert!(fourth * 4 < first, "{fourth} vs {first}");
         assert!(after_break * 10 > first * 7, "{after_break} vs {first}");
     }

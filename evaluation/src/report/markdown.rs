@@ -225,6 +225,7 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
     md.push('\n');
 
     settings(&mut md, r);
+    ceilings(&mut md, r, &c);
     table1(&mut md, r);
     table2(&mut md, &c);
     table3(&mut md, &c);
@@ -267,6 +268,12 @@ fn settings(md: &mut String, r: &ReportResults) {
         ("minibuffer size |B|", format!("{}", p.minibuffer_size), "2000"),
         ("minibatch |m|", "25".into(), "25"),
         ("Pnet SGD learning rate", format!("{}", p.pnet_lr), "0.00025"),
+        ("Pnet's BCE over a minibatch", p.pnet_loss.name().into(), "sum (the author's code)"),
+        (
+            "reward rounding (every intrinsic model and the live reward)",
+            p.rounding.name().into(),
+            "one-decimal (\"rounded off to one significant figure\")",
+        ),
         ("Qnet RMSprop learning rate", format!("{}", p.qnet_lr), "0.00025"),
         ("discount γ", "0.9".into(), "0.9"),
         ("training seeds", r.seeds.iter().map(|s| s.seed.to_string()).collect::<Vec<_>>().join(", "), "-"),
@@ -279,7 +286,7 @@ fn settings(md: &mut String, r: &ReportResults) {
         md,
         "\nTraining data: random-policy steps recorded in each scene, the same for every model (the paper's came from an \
          epsilon-greedy robot whose epsilon fell from 1 to about 0.55). Test set: random-policy steps with the evaluator's label, other arrivals. \
-         Live runs: the same arrivals for every policy; each step is scored with the neutral table by the final Pnet of Qnet_im at the same seed.\n"
+         Live runs: the same arrivals for every policy; each step is scored with the neutral table, under the rounding above, by the final Pnet of Qnet_im at the same seed.\n"
     );
     let _ = writeln!(md, "| data | steps | actions | events after a step (handshake, eye contact, smile) | evaluator labels |\n| --- | --- | --- | --- | --- |");
     for (kind, sources) in [("train", &r.train_data), ("test", &r.test_data)] {
@@ -298,13 +305,72 @@ fn settings(md: &mut String, r: &ReportResults) {
     md.push('\n');
 }
 
+/// The oracle's section: the calibration of the test set's scenes, and each
+/// model's greedy policy against the policy of its own objective.
+fn ceilings(md: &mut String, r: &ReportResults, c: &Columns) {
+    let Some(o) = &r.oracle else { return };
+    let _ = writeln!(
+        md,
+        "## Ceilings: the oracle on the test set
+"
+    );
+    let _ = writeln!(
+        md,
+        "The simulator encodes the paper's premise (6.3: people respond predictably to the fitting action; `docs/simulator.md`), \
+         so this run checks our implementation of the method, not the premise. The oracle forked the hidden world of each of the {} \
+         test states {} times per action ({:.1} s; `hri-actor oracle` prints the same per scene). Best possible accuracies are \
+         cross-fitted (the likely outcome from half the forks, scored on the other half).\n",
+        o.pooled.states, o.forks, o.seconds
+    );
+    for line in hri_actor::oracle::table::calibration_lines(&o.scenes) {
+        let _ = writeln!(md, "{line}");
+    }
+    let _ = writeln!(
+        md,
+        "\nEach model's objective (its reward, rounding `{}`) has a best policy under a perfect predictor: the one-step \
+         expected reward's best action (ties to W; Qnet maximises a discounted return, so it may differ where an action \
+         changes the next states). Agreement: the share of test states where the model's fused greedy action is that policy's.\n",
+        r.profile.rounding.name()
+    );
+    let _ = writeln!(
+        md,
+        "| model | oracle policy: F1 overall / macro | its choices W / LTH / H / HS | its handshake ratio | model's F1 overall | model's agreement with it |\n|{}",
+        " --- |".repeat(6)
+    );
+    for spec in &r.models {
+        let Some(p) = o.policy_of(spec) else { continue };
+        let agreement = mean_sd(r.seeds.iter().filter_map(|s| s.model(&spec.name)).map(|m| m.oracle_agreement));
+        let _ = writeln!(
+            md,
+            "| {} | {} / {} | {} | {} | {} | {} |",
+            r.label(&spec.name),
+            p.f1_micro().map_or("-".into(), |v| format!("{v:.3}")),
+            p.f1_macro().map_or("-".into(), |v| format!("{v:.3}")),
+            shares(p.shares),
+            p.handshake_ratio.map_or("-".into(), |v| format!("{v:.3}")),
+            num(c.decision(&spec.name, "G-D", |d| d.overall.f1), 3),
+            pct(agreement),
+        );
+    }
+    md.push('\n');
+}
+
 fn table1(md: &mut String, r: &ReportResults) {
     let _ = writeln!(md, "## Table 1: Pnet accuracy on the test set (%)\n");
     let _ = writeln!(
         md,
         "Pnet of Qnet_im after the last episode, predicting e(t+1) from s(t) and the test set's random a(t).\n"
     );
-    let _ = writeln!(md, "| events | ours (paper) | always the most common outcome |\n| --- | --- | --- |");
+    let best = |i: usize| {
+        r.oracle.as_ref().map_or("-".to_string(), |o| {
+            let b = &o.pooled.predictability.best;
+            format!("{:.1}", 100.0 * if i == 0 { b.all } else { b.events[i - 1] })
+        })
+    };
+    let _ = writeln!(
+        md,
+        "| events | ours (paper) | always the most common outcome | best possible (the oracle) |\n| --- | --- | --- | --- |"
+    );
     let get = |i: usize, majority: bool| {
         r.over_seeds("qnet_im", |m| {
             m.pnet_test.as_ref().map(|a| match (i, majority) {
@@ -316,8 +382,14 @@ fn table1(md: &mut String, r: &ReportResults) {
         })
     };
     for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
-        let _ =
-            writeln!(md, "| {name} | {} ({}) | {} |", pct(get(i, false)), paper::PNET_ACCURACY[i], pct(get(i, true)));
+        let _ = writeln!(
+            md,
+            "| {name} | {} ({}) | {} | {} |",
+            pct(get(i, false)),
+            paper::PNET_ACCURACY[i],
+            pct(get(i, true)),
+            best(i)
+        );
     }
     md.push('\n');
     pnet_spread(md, r);
@@ -495,7 +567,7 @@ fn study(md: &mut String, c: &Columns, study: Study, title: &str) {
     }
     for m in members {
         let table = match m.reward {
-            hri_common::reward::RewardMode::Intrinsic { table } => {
+            hri_common::reward::RewardMode::Intrinsic { table, .. } => {
                 table.by_correct.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")
             }
             hri_common::reward::RewardMode::Direct => "direct".into(),

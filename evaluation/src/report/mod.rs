@@ -20,6 +20,7 @@
 //! resumes too: a result whose record was measured from the same weights and
 //! settings is taken from it, anything else is measured from the checkpoints.
 
+pub mod ceilings;
 pub mod evaluation_record;
 pub mod figures;
 pub mod markdown;
@@ -35,6 +36,7 @@ use crate::nets::{load_pnet, load_qnet};
 use crate::protocol::{models, ModelSpec, Profile};
 use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions, PnetAccuracy};
 use evaluation_record::EvaluationRecords;
+use hri_actor::oracle::objectives::agreement;
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
 use hri_actor::sim::SceneConfig;
 use hri_common::model::greedy::GreedyMode;
@@ -111,7 +113,8 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         // What the report folder holds that the state does not yet (a run started without `--state`).
         run_state::save(&run.out, state, &specs, profile)?;
     }
-    let mut progress = Progress { done: 0, of: 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1, started };
+    let stages = 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1 + run.test_data.is_empty() as usize;
+    let mut progress = Progress { done: 0, of: stages, started };
 
     // The data every model trains and is tested on.
     progress.stage("recording the training data and the test set");
@@ -126,6 +129,14 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let test_steps: Vec<Step> = test.into_iter().flat_map(|s| s.steps).collect();
     let test_labels = labels(&test_steps)?;
     let scenes = data::preset_scenes()?;
+    let oracle = if run.test_data.is_empty() {
+        progress.stage("forking the test set's hidden world (the oracle)");
+        let o = ceilings::oracle_of_test_set(profile, &specs, &test_steps)?;
+        info!(seconds = format!("{:.1}", o.seconds), "oracle ready");
+        Some(o)
+    } else {
+        None
+    };
     let data_seconds = t.elapsed().as_secs_f64();
     info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
 
@@ -167,6 +178,8 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         for spec in &specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
             let (mut r, fused) = ctx.evaluate_model(spec)?;
+            r.oracle_agreement =
+                oracle.as_ref().and_then(|o| o.policy_of(spec)).and_then(|p| agreement(&fused, &p.actions));
             if spec.name == "qnet_im" && seed == profile.seeds[0] {
                 sheet_decisions = fused;
             }
@@ -189,6 +202,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         live_scenes: scenes.iter().map(|s| s.name.clone()).collect(),
         seeds,
         durations: Durations { data: data_seconds, training, evaluation, evaluation_measured, total: 0.0 },
+        oracle,
     };
     progress.stage("writing figures and REPORT.md");
     let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;
@@ -453,6 +467,7 @@ impl EvalContext<'_> {
                     world_seed,
                     &self.reference,
                     &RewardTable::NEUTRAL,
+                    p.rounding,
                 )
             })
             .collect()
@@ -538,6 +553,7 @@ impl EvalContext<'_> {
             decisions: last_eval.decisions,
             live: last_eval.live,
             live_reward_per_episode,
+            oracle_agreement: None,
         };
         Ok((result, last_eval.fused))
     }

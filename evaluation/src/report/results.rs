@@ -105,6 +105,10 @@ pub struct ModelResult {
     pub live: Vec<LiveTally>,
     /// Total live reward over all scenes after each episode (Qnet_im and Qnet_d, when the profile asks).
     pub live_reward_per_episode: Vec<f64>,
+    /// The share of test states on which its fused greedy action is the
+    /// oracle policy's for its own objective; `None` without an oracle.
+    #[serde(default)]
+    pub oracle_agreement: Option<f64>,
 }
 
 impl ModelResult {
@@ -190,6 +194,10 @@ pub struct ReportResults {
     pub live_scenes: Vec<String>,
     pub seeds: Vec<SeedResult>,
     pub durations: Durations,
+    /// The oracle's ceilings on the test set; `None` on recorded test data
+    /// (no hidden world to fork) and in reports made before the oracle.
+    #[serde(default)]
+    pub oracle: Option<super::ceilings::ReportOracle>,
 }
 
 /// Mean and (sample) standard deviation of the defined values; `None` when none is.
@@ -253,6 +261,7 @@ mod tests {
             live_scenes: vec![],
             seeds: vec![],
             durations: Durations::default(),
+            oracle: None,
         };
         assert_eq!(r.label("qnet_im"), "Qnet_im");
         assert_eq!(r.label("qnet_d"), "Qnet_d");

@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hri_broker::Endpoints;
-use hri_common::reward::{RewardMode, RewardTable};
+use hri_common::reward::{RewardMode, RewardTable, Rounding};
 use hri_learner::backend::BackendChoice;
 use hri_learner::live::{LiveMode, LiveRun};
 use hri_learner::offline::{train_offline, OfflineRun};
@@ -137,17 +137,19 @@ impl Settings {
             None => TrainConfig::default(),
         };
         config.frame_size = frame_size;
+        // A table from the flags keeps the file's rounding (the paper's when the file has none).
+        let rounding = config.reward.rounding().unwrap_or(Rounding::OneDecimal);
         if let Some(name) = &self.reward {
             config.reward = match name.as_str() {
                 "direct" => RewardMode::Direct,
                 other => match RewardTable::named(other) {
-                    Some(table) => RewardMode::Intrinsic { table },
+                    Some(table) => RewardMode::intrinsic(table).with_rounding(rounding),
                     None => bail!("unknown --reward {other:?}: expected neutral, strict, kind or direct"),
                 },
             };
         }
         if let Some(p) = self.penalty {
-            config.reward = RewardMode::Intrinsic { table: RewardTable::neutral_with_penalty(p) };
+            config.reward = RewardMode::intrinsic(RewardTable::neutral_with_penalty(p)).with_rounding(rounding);
         }
         if let Some(seed) = self.seed {
             config.seed = seed;

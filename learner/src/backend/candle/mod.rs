@@ -4,7 +4,7 @@
 pub mod optim;
 
 use super::{BackendState, LearnerBackend};
-use crate::config::RmsPropConfig;
+use crate::config::{PnetLoss, RmsPropConfig};
 use crate::error::Result;
 use crate::replay_memory::Transition;
 use candle_core::{DType, Device, Tensor};
@@ -108,15 +108,21 @@ impl LearnerBackend for CandleBackend {
         })
     }
 
-    fn pnet_sgd_step(&mut self, b: &CandleBatch, lr: f64) -> Result<f32> {
+    fn pnet_sgd_step(&mut self, b: &CandleBatch, lr: f64, reduction: PnetLoss) -> Result<f32> {
         let z = self.pnet.logits(&b.gray, &b.actions_one_hot)?;
         // BCE(y, sigmoid(z)) written on the logits, stable for large |z|:
         // max(z, 0) - z y + log(1 + exp(-|z|)).
         let per = ((z.relu()? - (&z * &b.events)?)? + ((z.abs()?.neg()?.exp()? + 1.0)?.log()?))?;
-        let loss = per.mean_all()?;
+        let mean = per.mean_all()?;
+        let loss = match reduction {
+            PnetLoss::Mean => mean.clone(),
+            // Mean over the events (eq. 8), summed over the minibatch: the
+            // mean over both times the minibatch's size.
+            PnetLoss::Sum => (&mean * per.dim(0)? as f64)?,
+        };
         let grads = loss.backward()?;
         sgd_step(&self.pnet_params.vars(), &grads, lr)?;
-        Ok(loss.to_scalar::<f32>()?)
+        Ok(mean.to_scalar::<f32>()?)
     }
 
     fn pnet_predict(&self, b: &CandleBatch) -> Result<Vec<[f32; NUM_EVENTS]>> {
@@ -180,5 +186,13 @@ impl LearnerBackend for CandleBackend {
         self.rmsprop[0].import(&state.optimiser, "gray/", source_name)?;
         self.rmsprop[1].import(&state.optimiser, "depth/", source_name)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_summed_pnet_loss_steps_25_times_the_mean_on_a_minibatch_of_25() {
+        super::super::check_summed_pnet_loss_is_25_times_the_mean(|| super::CandleBackend::new(100, 4).unwrap(), 100);
     }
 }

@@ -12,7 +12,7 @@ pub mod nets;
 mod parity_tests;
 
 use super::{BackendState, LearnerBackend};
-use crate::config::RmsPropConfig;
+use crate::config::{PnetLoss, RmsPropConfig};
 use crate::error::{LearnerError, Result};
 use crate::replay_memory::Transition;
 use hri_common::model::{NetKind, NetParams, Stream, TensorMap, TrunkDims};
@@ -235,7 +235,7 @@ impl LearnerBackend for TchBackend {
         })
     }
 
-    fn pnet_sgd_step(&mut self, b: &TchBatch, lr: f64) -> Result<f32> {
+    fn pnet_sgd_step(&mut self, b: &TchBatch, lr: f64, reduction: PnetLoss) -> Result<f32> {
         let all: Vec<usize> = (0..self.pnet.tensors.len()).collect();
         Self::zero_grads(&mut self.pnet, &all);
         let z = pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?;
@@ -244,14 +244,19 @@ impl LearnerBackend for TchBackend {
             .f_relu()?
             .f_sub(&z.f_mul(&b.events)?)?
             .f_add(&z.f_abs()?.f_neg()?.f_exp()?.f_add_scalar(1.0)?.f_log()?)?;
-        let loss = per.f_mean(Kind::Float)?;
+        let loss = match reduction {
+            PnetLoss::Mean => per.f_mean(Kind::Float)?,
+            // Mean over the events (eq. 8), summed over the minibatch: the
+            // mean over both times the minibatch's size.
+            PnetLoss::Sum => per.f_mean(Kind::Float)?.f_mul_scalar(per.size()[0] as f64)?,
+        };
         loss.f_backward()?;
         let _guard = tch::no_grad_guard();
         for t in self.pnet.tensors.iter_mut() {
             let step = t.grad().f_mul_scalar(lr)?;
             let _ = t.f_sub_(&step)?;
         }
-        Ok(host(&loss)?.data[0])
+        Ok(host(&per.f_mean(Kind::Float)?)?.data[0])
     }
 
     fn pnet_predict(&self, b: &TchBatch) -> Result<Vec<[f32; NUM_EVENTS]>> {

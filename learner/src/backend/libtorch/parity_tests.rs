@@ -188,6 +188,9 @@ fn twin_trainers(
         minibuffer_size: 50,
         minibatch_size: 25,
         pnet_lr: 0.05,
+        // The tolerances above were measured with the mean; the summed loss
+        // is the same gradient scaled (checked on both backends below).
+        pnet_loss: crate::PnetLoss::Mean,
         seed: config_seed,
         ..TrainConfig::default()
     };
@@ -275,5 +278,16 @@ fn replaying_a_pnet_tape_is_exact_on_libtorch_too() {
         crate::trainer::check_replaying_equals_own_training(|| {
             TchBackend::with_layout(SIZE, 5, Device::Cpu, layout).unwrap()
         });
+    }
+}
+
+#[test]
+fn the_summed_pnet_loss_steps_25_times_the_mean_on_libtorch_too() {
+    tch::set_num_threads(2);
+    for layout in LAYOUTS {
+        crate::backend::check_summed_pnet_loss_is_25_times_the_mean(
+            || TchBackend::with_layout(SIZE, 4, Device::Cpu, layout).unwrap(),
+            SIZE,
+        );
     }
 }

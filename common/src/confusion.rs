@@ -10,7 +10,7 @@
 //! average (each action counting the same) and the support-weighted average
 //! are kept as extra rows.
 
-use hri_common::{Action, NUM_ACTIONS};
+use crate::{Action, NUM_ACTIONS};
 use serde::{Deserialize, Serialize};
 
 /// Counts of (label, chosen) pairs: `counts[label][chosen]`.

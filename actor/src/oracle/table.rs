@@ -1,0 +1,106 @@
+//! The oracle's figures as lines for a person: one block per scene, then
+//! the calibration table across scenes with its targets.
+
+use super::targets::{check, check_handshake_ratio};
+use super::SceneOracle;
+use hri_common::Action;
+
+fn f3(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.3}"))
+}
+
+/// One scene's block.
+pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
+    let p = &o.predictability;
+    let mut out =
+        vec![format!("{}: {} random-policy states, {} forks per state and action", o.scene, o.states, o.forks)];
+    out.push(format!(
+        "  best possible accuracy (majority guess): all three {:.3} ({:.3}), handshake {:.3} ({:.3}), eye contact {:.3} ({:.3}), smile {:.3} ({:.3})",
+        p.best.all, p.majority.all, p.best.events[0], p.majority.events[0], p.best.events[1], p.majority.events[1],
+        p.best.events[2], p.majority.events[2]
+    ));
+    out.push(format!(
+        "  states in which some action's every event is below 0.05 or at least 0.95: {:.1}%",
+        100.0 * p.confident_states
+    ));
+    let (seen, tried) = o.random_handshakes_seen;
+    out.push(format!(
+        "  random policy's handshake ratio: {:.3} expected over all states ({seen} of {tried} in the run itself)",
+        o.random_handshake_ratio
+    ));
+    let e = &o.eye_contact_after_label;
+    out.push(format!(
+        "  eye contact in the {} states labelled LTH, H or HS: {:.3} after that action, {:.3} after W ({:.1}x)",
+        e.states,
+        e.after_label,
+        e.after_wait,
+        e.ratio()
+    ));
+    out.push(format!(
+        "  {:<22} {:>28} | {:>6} | {:>23} | {:>5} {:>5} | {:>8}",
+        "best policy of",
+        "expected reward W / LTH / H / HS",
+        "best",
+        "its actions W/LTH/H/HS",
+        "F1",
+        "macro",
+        "HS ratio"
+    ));
+    for q in &o.policies {
+        let v = q.mean_value.map(|v| format!("{v:+.3}")).join(" ");
+        let shares = q.shares.map(|s| format!("{:.0}%", 100.0 * s)).join(" ");
+        out.push(format!(
+            "  {:<22} {:>28} | {:>+6.3} | {:>23} | {:>5} {:>5} | {:>8}",
+            q.name,
+            v,
+            q.mean_best,
+            shares,
+            f3(q.f1_micro()),
+            f3(q.f1_macro()),
+            f3(q.handshake_ratio)
+        ));
+    }
+    let labels: Vec<String> = Action::ALL
+        .iter()
+        .map(|a| {
+            let n = o.labels.iter().filter(|l| *l == a).count();
+            format!("{} {:.0}%", a.short_name(), 100.0 * n as f64 / o.labels.len().max(1) as f64)
+        })
+        .collect();
+    out.push(format!("  evaluator labels: {}", labels.join(", ")));
+    out
+}
+
+/// The calibration table: every target, scene by scene, met or not; then
+/// the honest check of the paper's hypothesis (the neutral oracle's F1).
+pub fn calibration_lines(oracles: &[SceneOracle]) -> Vec<String> {
+    let mut out = Vec::new();
+    let names: Vec<&str> = oracles.iter().map(|o| o.scene.as_str()).collect();
+    out.push(format!("| figure | {} | target |", names.join(" | ")));
+    out.push(format!("|{}", " --- |".repeat(names.len() + 2)));
+    let checks: Vec<_> = oracles.iter().map(check).collect();
+    for (row, first) in checks.first().map(|c| c.iter().enumerate().collect::<Vec<_>>()).unwrap_or_default() {
+        let cells: Vec<String> = checks
+            .iter()
+            .map(|c| format!("{:.3}{}", c[row].value, if c[row].met { "" } else { " (not met)" }))
+            .collect();
+        out.push(format!("| {} | {} | {} |", first.figure, cells.join(" | "), first.target));
+    }
+    let ratios: Vec<String> = oracles.iter().map(|o| format!("{:.3}", o.random_handshake_ratio)).collect();
+    out.push(format!("| random policy's handshake ratio | {} | (over the places, below) |", ratios.join(" | ")));
+    let pooled = check_handshake_ratio(oracles);
+    let mut cells = vec![format!("{:.3}{}", pooled.value, if pooled.met { "" } else { " (not met)" })];
+    cells.resize(oracles.len(), String::new());
+    out.push(format!("| {} | {} | {} |", pooled.figure, cells.join(" | "), pooled.target));
+    for name in ["neutral, one-decimal", "neutral, half", "direct"] {
+        let cells: Vec<String> =
+            oracles.iter().map(|o| f3(o.policies.iter().find(|q| q.name == name).and_then(|q| q.f1_micro()))).collect();
+        out.push(format!(
+            "| F1 (micro) of the {name} oracle policy against the labels | {} | none (the paper: Qnet_im 0.968, Qnet_d 0.949, random 0.238) |",
+            cells.join(" | ")
+        ));
+    }
+    let met = checks.iter().flatten().filter(|c| c.met).count() + pooled.met as usize;
+    out.push(format!("\n{met} of {} targets met.", checks.iter().map(|c| c.len()).sum::<usize>() + 1));
+    out
+}

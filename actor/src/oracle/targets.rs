@@ -1,0 +1,168 @@
+//! The calibration targets (DESIGN 8): what the paper and the author's public
+//! log measured of the real place, which the simulator must match on
+//! random-policy data before any model is trained on it.
+//!
+//! - The random policy's handshake ratio: 0.170 in the paper (Table 2); the
+//!   author's log of the two random-policy days gives 0.165 and 0.237. Target
+//!   0.17 ± 0.04 over the places, as the paper's figure pools the places its
+//!   robot stood in. Place by place it is printed, not targeted: how often
+//!   someone stands in front of the robot is the crowd's doing (who comes, a
+//!   scene's business), not the response model's, and a place where few
+//!   come over (a common room of talking groups) has few handshakes.
+//! - Predictability at least the paper's Pnet reached from frames (Table 1):
+//!   a world in which a net learned that much is at least that predictable.
+//! - Events that stay informative: the majority guess of all three at least
+//!   0.25 below the best possible accuracy (the targets cannot be met by
+//!   making events rare), and eye contact following the evaluator's action
+//!   (LTH, H, HS) at least twice as often as it follows W.
+
+use super::SceneOracle;
+
+/// One checked figure of one scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetCheck {
+    pub figure: &'static str,
+    pub value: f64,
+    /// The target, as a person reads it (e.g. "≥ 0.889").
+    pub target: &'static str,
+    pub met: bool,
+}
+
+/// Table 1 of the paper: Pnet's accuracy, all three events and each.
+pub const PAPER_PNET_ALL: f64 = 0.889;
+pub const PAPER_PNET_HANDSHAKE: f64 = 0.979;
+pub const PAPER_PNET_EYE_CONTACT: f64 = 0.923;
+pub const PAPER_PNET_SMILE: f64 = 0.919;
+/// Table 2: the random policy's handshake ratio, and the band around it.
+pub const PAPER_RANDOM_HANDSHAKE_RATIO: f64 = 0.170;
+pub const HANDSHAKE_RATIO_BAND: f64 = 0.04;
+/// The best possible accuracy (all three) must exceed the majority guess by this.
+pub const MIN_GAP_OVER_MAJORITY: f64 = 0.25;
+/// Eye contact after the evaluator's action over eye contact after W, at least.
+pub const MIN_EYE_CONTACT_RATIO: f64 = 2.0;
+
+/// Every target one place must meet on its own.
+pub fn check(o: &SceneOracle) -> Vec<TargetCheck> {
+    let p = &o.predictability;
+    let at_least = |figure, value: f64, min: f64, target| TargetCheck { figure, value, target, met: value >= min };
+    let eye = o.eye_contact_after_label.ratio();
+    vec![
+        at_least("best possible accuracy, all three", p.best.all, PAPER_PNET_ALL, "≥ 0.889 (Pnet, Table 1)"),
+        at_least("best possible accuracy, handshake", p.best.events[0], PAPER_PNET_HANDSHAKE, "≥ 0.979"),
+        at_least("best possible accuracy, eye contact", p.best.events[1], PAPER_PNET_EYE_CONTACT, "≥ 0.923"),
+        at_least("best possible accuracy, smile", p.best.events[2], PAPER_PNET_SMILE, "≥ 0.919"),
+        at_least(
+            "best possible minus majority guess, all three",
+            p.best.all - p.majority.all,
+            MIN_GAP_OVER_MAJORITY,
+            "≥ 0.25",
+        ),
+        at_least(
+            "eye contact after the label's action / after W (LTH, H, HS states)",
+            if eye.is_nan() { 0.0 } else { eye },
+            MIN_EYE_CONTACT_RATIO,
+            "≥ 2",
+        ),
+    ]
+}
+
+/// The random policy's handshake ratio over several places: the mean of
+/// theirs, against the paper's 0.17 ± 0.04.
+pub fn check_handshake_ratio(oracles: &[SceneOracle]) -> TargetCheck {
+    let value = oracles.iter().map(|o| o.random_handshake_ratio).sum::<f64>() / oracles.len().max(1) as f64;
+    TargetCheck {
+        figure: "random policy's handshake ratio, mean over the places",
+        value,
+        target: "0.17 ± 0.04 (Table 2)",
+        met: (value - PAPER_RANDOM_HANDSHAKE_RATIO).abs() <= HANDSHAKE_RATIO_BAND,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::oracle::{objectives_to_print, scene_oracle, OracleSettings};
+    use crate::sim::scene_config::SceneConfig;
+    use rand::{Rng, SeedableRng};
+
+    fn failures(o: &SceneOracle) -> Vec<String> {
+        check(o).into_iter().filter(|c| !c.met).map(|c| format!("{}: {:.3}, {}", c.figure, c.value, c.target)).collect()
+    }
+
+    /// The calibration of docs/simulator.md, on the states of the presets'
+    /// test sets (560 random-policy steps, seed 1): a change to the response
+    /// model that loses a target fails here.
+    #[test]
+    fn the_presets_meet_the_calibration_targets() {
+        let oracles: Vec<SceneOracle> = crate::sim::PRESETS
+            .iter()
+            .map(|(name, _)| {
+                let config = SceneConfig::preset(name).unwrap();
+                scene_oracle(&config, &OracleSettings::default(), &objectives_to_print())
+            })
+            .collect();
+        for o in &oracles {
+            assert!(failures(o).is_empty(), "{}: {:?}", o.scene, failures(o));
+        }
+        let ratio = check_handshake_ratio(&oracles);
+        assert!(ratio.met, "{ratio:?}");
+    }
+
+    /// The response model is one for every place: places drawn at random, with
+    /// crowds inside the presets' ranges, meet the same targets.
+    #[test]
+    fn new_places_within_the_presets_ranges_meet_the_same_targets() {
+        let presets: Vec<SceneConfig> =
+            crate::sim::PRESETS.iter().map(|(n, _)| SceneConfig::preset(n).unwrap()).collect();
+        let range = |f: &dyn Fn(&SceneConfig) -> f32| {
+            let v: Vec<f32> = presets.iter().map(f).collect();
+            (v.iter().cloned().fold(f32::MAX, f32::min), v.iter().cloned().fold(f32::MIN, f32::max))
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
+        for k in 0..4 {
+            let mut c = presets[k % presets.len()].clone();
+            c.name = format!("drawn-{k}");
+            let mut draw = |f: &dyn Fn(&SceneConfig) -> f32| {
+                let (lo, hi) = range(f);
+                if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                }
+            };
+            c.arrivals.parties_per_minute = draw(&|s| s.arrivals.parties_per_minute);
+            c.arrivals.max_people = draw(&|s| s.arrivals.max_people as f32).round() as usize;
+            for i in 0..4 {
+                c.arrivals.party_size_weights[i] = draw(&move |s| s.arrivals.party_size_weights[i]);
+            }
+            c.people.pass_weight = draw(&|s| s.people.pass_weight);
+            c.people.approach_weight = draw(&|s| s.people.approach_weight);
+            c.people.linger_weight = draw(&|s| s.people.linger_weight);
+            c.people.phone_share = draw(&|s| s.people.phone_share);
+            c.people.camera_share = draw(&|s| s.people.camera_share);
+            c.people.engagement_mean = draw(&|s| s.people.engagement_mean);
+            c.people.engagement_spread = draw(&|s| s.people.engagement_spread);
+            c.validate("a drawn place").unwrap();
+            let o = scene_oracle(&c, &OracleSettings { seed: 7 + k as u64, ..OracleSettings::default() }, &[]);
+            eprintln!(
+                "{}: {:?} {:?}: best {:.3} majority {:.3}, handshake ratio {:.3}",
+                c.name,
+                c.arrivals,
+                c.people,
+                o.predictability.best.all,
+                o.predictability.majority.all,
+                o.random_handshake_ratio
+            );
+            assert!(failures(&o).is_empty(), "{} ({:?}, {:?}): {:?}", c.name, c.arrivals, c.people, failures(&o));
+            // The handshake ratio follows the crowd (how many come over), so a
+            // place is not held to the band, only to the paper's order of
+            // magnitude: within half and twice its 0.17.
+            let r = o.random_handshake_ratio;
+            assert!(
+                (PAPER_RANDOM_HANDSHAKE_RATIO / 2.0..=PAPER_RANDOM_HANDSHAKE_RATIO * 2.0).contains(&r),
+                "{}: {r}",
+                c.name
+            );
+        }
+    }
+}
