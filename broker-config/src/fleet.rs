@@ -5,9 +5,11 @@
 //! reports what happened, comparing each robot's steps with what the replay
 //! service stored.
 
-use crate::processes::{start, wait_for_port, Binaries, Proc, ProcessError};
-use crate::session::{load_config, Endpoints};
+use crate::acl::{actor_user, LEARNER_USER, MONITOR_USER, REPLAY_USER};
+use crate::processes::{start_with_env, wait_for_port, Binaries, Proc, ProcessError};
+use crate::session::{load_config, load_config_with, Endpoints, CREDENTIALS_ENV, SECRETS_ENV};
 use hri_common::fleet::keys::{stats_key, LEARNER_EPISODE};
+use hri_common::fleet::RobotId;
 use hri_common::fleet::{ActorSummary, EpisodeReport, ReplayStats};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -36,6 +38,10 @@ pub struct FleetOptions {
     pub linger: Duration,
     /// The whole run's limit.
     pub timeout: Duration,
+    /// Run on the secure profile (`configs` is then broker-config/secure):
+    /// TLS, a password per role and robot, access control. Its secrets are
+    /// made for this run by `make-certs.sh` beside the configs.
+    pub secure: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -57,9 +63,24 @@ impl FleetReport {
         self.replay.robots.iter().filter(|r| r.robot.site == site && r.robot.robot == robot).map(|r| r.stored).sum()
     }
 
-    /// Every robot's steps are all in the replay service, once.
+    /// The replay service holds exactly what this robot's outbox sent: the
+    /// same position and the same content chain (a digest of every step's
+    /// bytes, in order), not only the same count.
+    pub fn content_matches(&self, a: &ActorSummary) -> bool {
+        self.replay.robots.iter().any(|r| {
+            r.robot.site == a.site
+                && r.robot.robot == a.robot
+                && r.outbox == a.outbox
+                && r.next_expected == a.next_seq
+                && a.digest.as_deref() == Some(r.digest.as_str())
+        })
+    }
+
+    /// Every robot's steps are all in the replay service, once, byte for byte.
     pub fn every_step_stored_once(&self) -> bool {
-        self.actors.iter().all(|a| self.stored(&a.site, &a.robot) == a.steps as u64 && a.outbox_depth == 0)
+        self.actors
+            .iter()
+            .all(|a| self.stored(&a.site, &a.robot) == a.steps as u64 && a.outbox_depth == 0 && self.content_matches(a))
             && self.replay.in_memory + self.replay.evicted == self.replay.total_stored()
     }
 
@@ -76,15 +97,16 @@ impl FleetReport {
             ));
         }
         s.push_str(
-            "\nrobot                     steps  stored in replay  steps/s  versions acted with  final version\n",
+            "\nrobot                     steps  stored in replay  content  steps/s  versions acted with  final version\n",
         );
         for a in &self.actors {
             let versions: Vec<String> = a.versions.iter().map(u64::to_string).collect();
             s.push_str(&format!(
-                "{:<24}  {:>5}  {:>16}  {:>7.1}  {:>19}  {:>13}\n",
+                "{:<24}  {:>5}  {:>16}  {:>7}  {:>7.1}  {:>19}  {:>13}\n",
                 format!("{}/{}", a.site, a.robot),
                 a.steps,
                 self.stored(&a.site, &a.robot),
+                if self.content_matches(a) { "same" } else { "DIFFERS" },
                 a.steps_per_second,
                 if versions.is_empty() { "-".into() } else { versions.join(",") },
                 a.final_version
@@ -93,17 +115,18 @@ impl FleetReport {
         let newest = self.newest_version();
         let on_newest = self.actors.iter().filter(|a| a.final_version == newest).count();
         s.push_str(&format!(
-            "\nreplay: {} steps stored, {} duplicates dropped, {} refused\n",
+            "\nreplay: {} steps stored, {} duplicates dropped, {} refused ({} beyond a robot's window)\n",
             self.replay.total_stored(),
             self.replay.robots.iter().map(|r| r.duplicates).sum::<u64>(),
-            self.replay.refused
+            self.replay.refused,
+            self.replay.beyond_window
         ));
         s.push_str(&format!(
             "{on_newest} of {} robots ended on the newest weights (version {newest})\n",
             self.actors.len()
         ));
         s.push_str(&format!(
-            "every step stored exactly once: {}\n",
+            "every step stored exactly once (content compared): {}\n",
             if self.every_step_stored_once() { "yes" } else { "NO" }
         ));
         s
@@ -162,14 +185,80 @@ pub struct LearnerSpec {
     pub extra: Vec<String>,
 }
 
+/// The learner's weights-signing key pair (`hri-learner keygen`).
+#[derive(Debug, Clone)]
+pub struct SigningKeys {
+    /// Given to the learner (`--signing-key`).
+    pub private: PathBuf,
+    /// Given to every actor (`--weights-key`).
+    pub public: PathBuf,
+}
+
+impl SigningKeys {
+    /// A fresh pair in `dir` (as `weights-signing.key` / `.pub`).
+    pub fn generate(dir: &Path) -> Result<SigningKeys, ProcessError> {
+        let (private, public) = hri_common::fleet::signing::write_key_pair(dir, "weights-signing")
+            .map_err(|e| failed("keygen", e.to_string()))?;
+        Ok(SigningKeys { private, public })
+    }
+}
+
+/// Makes a secure fleet's secrets in `dir` with `make-certs.sh` from the
+/// `configs` folder (broker-config/secure): a test CA, certificates, a
+/// password per user of `robots` and the roles.
+pub fn make_secrets(configs: &Path, dir: &Path, robots: &[RobotId]) -> Result<(), ProcessError> {
+    let script = configs.join("make-certs.sh");
+    let mut cmd = std::process::Command::new("bash");
+    cmd.arg(&script).arg(dir).args(robots.iter().map(|r| format!("{}/{}", r.site, r.robot)));
+    let out = cmd.output().map_err(|source| ProcessError::Spawn { name: "make-certs".into(), source })?;
+    if !out.status.success() {
+        return Err(failed(
+            "make-certs",
+            format!("{} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim()),
+        ));
+    }
+    Ok(())
+}
+
 /// The command lines of the fleet's processes, for one router endpoint and config folder.
 #[derive(Debug, Clone)]
 pub struct Cmdlines {
     pub configs: PathBuf,
     pub endpoint: String,
+    /// Weights signed by the learner and checked by the actors; None: unsigned.
+    pub signing: Option<SigningKeys>,
+    /// A secure fleet's secrets folder (`make-certs.sh`); None: the local profile.
+    pub secrets: Option<PathBuf>,
 }
 
 impl Cmdlines {
+    pub fn new(configs: PathBuf, endpoint: String) -> Cmdlines {
+        Cmdlines { configs, endpoint, signing: None, secrets: None }
+    }
+
+    /// The environment of a process that logs in as `user` (None: the router).
+    pub fn env(&self, user: Option<&str>) -> Vec<(String, String)> {
+        let Some(dir) = &self.secrets else { return vec![] };
+        let mut env = vec![(SECRETS_ENV.to_string(), dir.display().to_string())];
+        if let Some(user) = user {
+            env.push((CREDENTIALS_ENV.to_string(), dir.join("credentials").join(user).display().to_string()));
+        }
+        env
+    }
+
+    /// Starts a process of the fleet, logged in as `user`.
+    pub fn start(
+        &self,
+        bins: &Binaries,
+        bin: &str,
+        name: &str,
+        args: &[String],
+        user: Option<&str>,
+        logs: &Path,
+    ) -> Result<Proc, ProcessError> {
+        start_with_env(bins, bin, name, args, &self.env(user), logs)
+    }
+
     fn config(&self, file: &str) -> String {
         self.configs.join(file).display().to_string()
     }
@@ -207,6 +296,9 @@ impl Cmdlines {
         if spec.resume {
             a.push("--resume".into());
         }
+        if let Some(k) = &self.signing {
+            a.extend(["--signing-key".into(), k.private.display().to_string()]);
+        }
         a.extend(spec.extra.iter().cloned());
         a
     }
@@ -234,6 +326,9 @@ impl Cmdlines {
         ] {
             a.extend([flag.to_string(), value]);
         }
+        if let Some(k) = &self.signing {
+            a.extend(["--weights-key".into(), k.public.display().to_string()]);
+        }
         a
     }
 }
@@ -257,18 +352,55 @@ pub fn client(configs: &Path, endpoint: &str) -> Result<zenoh::Session, ProcessE
     zenoh::open(config).wait().map_err(|e| failed("launcher", e.to_string()))
 }
 
+/// The launcher's session on the secure profile: a monitor (stats, episode
+/// reports, liveliness), with the monitor's certificate and password.
+pub fn monitor_client(configs: &Path, endpoint: &str, secrets: &Path) -> Result<zenoh::Session, ProcessError> {
+    let config = load_config_with(
+        &configs.join("monitor.json5"),
+        &Endpoints { listen: vec![], connect: vec![endpoint.into()] },
+        Some(secrets),
+        Some(&secrets.join("credentials").join(MONITOR_USER)),
+    )
+    .map_err(|e| failed("launcher", e.to_string()))?;
+    zenoh::open(config).wait().map_err(|e| failed("launcher", e.to_string()))
+}
+
 /// Runs the fleet (see the module docs).
 pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, ProcessError> {
     let started = Instant::now();
     let logs = o.out.join("logs");
-    let endpoint = format!("tcp/127.0.0.1:{}", o.port);
-    let cmd = Cmdlines { configs: o.configs.clone(), endpoint: endpoint.clone() };
-    let mut router = start(bins, "hri-router", "router", &cmd.router(), &logs)?;
+    let endpoint = format!("{}/127.0.0.1:{}", if o.secure { "tls" } else { "tcp" }, o.port);
+    // Weights travel signed: the learner signs, every robot checks.
+    let signing = SigningKeys::generate(&o.out.join("keys"))?;
+    let mut robots: Vec<RobotId> = o
+        .sites
+        .iter()
+        .map(|(site, _)| RobotId::new(site, "pepper-1"))
+        .collect::<Result<_, _>>()
+        .map_err(|e| failed("fleet", e.to_string()))?;
+    if o.replay_fed_steps > 0 {
+        robots.push(RobotId::new("lab", "replay-1").expect("a valid id"));
+    }
+    let secrets = if o.secure {
+        let dir = o.out.join("secrets");
+        make_secrets(&o.configs, &dir, &robots)?;
+        Some(dir)
+    } else {
+        None
+    };
+    let cmd = Cmdlines {
+        configs: o.configs.clone(),
+        endpoint: endpoint.clone(),
+        signing: Some(signing),
+        secrets: secrets.clone(),
+    };
+    let mut router = cmd.start(bins, "hri-router", "router", &cmd.router(), None, &logs)?;
     if !wait_for_port(&format!("127.0.0.1:{}", o.port), Duration::from_secs(20)) {
         return Err(failed("router", format!("does not listen on port {}; log:\n{}", o.port, router.log_tail(10))));
     }
     info!(endpoint, "router up");
-    let _replay = start(bins, "hri-replay", "replay", &cmd.replay(&o.out.join("replay")), &logs)?;
+    let _replay =
+        cmd.start(bins, "hri-replay", "replay", &cmd.replay(&o.out.join("replay")), Some(REPLAY_USER), &logs)?;
     let spec = LearnerSpec {
         out: o.out.join("learner"),
         episodes: o.episodes,
@@ -280,9 +412,12 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
         resume: false,
         extra: vec![],
     };
-    let mut learner = start(bins, "hri-learner", "learner", &cmd.learner(&spec), &logs)?;
+    let mut learner = cmd.start(bins, "hri-learner", "learner", &cmd.learner(&spec), Some(LEARNER_USER), &logs)?;
 
-    let session = client(&o.configs, &endpoint)?;
+    let session = match &secrets {
+        Some(dir) => monitor_client(&o.configs, &endpoint, dir)?,
+        None => client(&o.configs, &endpoint)?,
+    };
     let episodes: Arc<Mutex<Vec<EpisodeReport>>> = Arc::default();
     let seen = episodes.clone();
     let _watch = session
@@ -334,7 +469,7 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
         .iter()
         .map(|a| a.to_string())
         .collect();
-        let mut rec = start(bins, "hri-actor", "record-replay-fed", &record, &logs)?;
+        let mut rec = cmd.start(bins, "hri-actor", "record-replay-fed", &record, None, &logs)?;
         if !rec.wait_timeout(Duration::from_secs(600))?.success() {
             return Err(failed("record-replay-fed", rec.log_tail(10)));
         }
@@ -351,7 +486,9 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
     }
     let mut actors = Vec::new();
     for spec in &specs {
-        actors.push(start(bins, "hri-actor", &format!("actor-{}-{}", spec.site, spec.robot), &cmd.actor(spec), &logs)?);
+        let user = actor_user(&RobotId::new(&spec.site, &spec.robot).map_err(|e| failed("fleet", e.to_string()))?);
+        let name = format!("actor-{}-{}", spec.site, spec.robot);
+        actors.push(cmd.start(bins, "hri-actor", &name, &cmd.actor(spec), Some(&user), &logs)?);
     }
     info!(actors = actors.len(), "fleet running");
 

@@ -1,15 +1,18 @@
 //! hri-broker: the fleet's Zenoh plumbing.
 //!
-//! - the json5 configs beside this crate (`local/`, `multi-site/`), every one
+//! - the json5 configs beside this crate (`local/`, `multi-site/`, `secure/`), every one
 //!   with multicast scouting off;
-//! - [`session`]: opening a session from one of them, with endpoint overrides;
+//! - [`session`]: opening a session from one of them, with endpoint overrides
+//!   and the secrets that stay out of config files;
+//! - [`acl`]: the secure profile's access control (`secure/`);
 //! - [`router`]: the project's own router command (`hri-router`);
 //! - [`processes`], [`fleet`]: the whole fleet on one machine as separate
 //!   processes (`hri-fleet`, the main job), also used by the multi-process tests.
 
+pub mod acl;
 pub mod fleet;
 pub mod processes;
 pub mod router;
 pub mod session;
 
-pub use session::{load_config, open, Endpoints, SessionError};
+pub use session::{load_config, load_config_with, open, Endpoints, SessionError};

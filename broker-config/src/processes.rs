@@ -58,12 +58,25 @@ pub struct Proc {
 
 /// Starts `bin` with `args`, stdout and stderr into `logs/{name}.out` and `.log`.
 pub fn start(bins: &Binaries, bin: &str, name: &str, args: &[String], logs: &Path) -> Result<Proc, ProcessError> {
+    start_with_env(bins, bin, name, args, &[], logs)
+}
+
+/// [`start`] with more environment variables (a secure fleet's secrets).
+pub fn start_with_env(
+    bins: &Binaries,
+    bin: &str,
+    name: &str,
+    args: &[String],
+    env: &[(String, String)],
+    logs: &Path,
+) -> Result<Proc, ProcessError> {
     let path = bins.path(bin)?;
     std::fs::create_dir_all(logs).map_err(|source| ProcessError::Spawn { name: name.into(), source })?;
     let (stdout, stderr) = (logs.join(format!("{name}.out")), logs.join(format!("{name}.log")));
     let file = |p: &Path| File::create(p).map_err(|source| ProcessError::Spawn { name: name.into(), source });
     let child = Command::new(&path)
         .args(args)
+        .envs(env.iter().map(|(k, v)| (k, v)))
         .stdin(Stdio::null())
         .stdout(file(&stdout)?)
         .stderr(file(&stderr)?)

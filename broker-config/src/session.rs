@@ -1,6 +1,16 @@
 //! Opening a Zenoh session from one of the json5 files in this folder, with
 //! command-line overrides of its endpoints (tests and the main job run several
-//! fleets side by side on other ports).
+//! fleets side by side on other ports), and the secrets that never go in a
+//! config file:
+//!
+//! - `HRI_ZENOH_CREDENTIALS=FILE`: the process's user and password for the
+//!   router (`transport.auth.usrpwd`), one line `user:password`, the file
+//!   readable by its owner only;
+//! - `HRI_ZENOH_SECRETS=DIR`: where the relative paths of a config's TLS
+//!   files and password dictionary point (certificates made by
+//!   `broker-config/secure/make-certs.sh`). Without it they are relative to
+//!   the config file's folder. Zenoh itself would read them relative to the
+//!   working directory.
 
 use std::path::Path;
 
@@ -14,6 +24,81 @@ pub enum SessionError {
     Multicast(String),
     #[error("cannot open a Zenoh session: {0}")]
     Open(String),
+    #[error("credentials {path}: {reason}")]
+    Credentials { path: String, reason: String },
+}
+
+/// The environment variable naming a process's credentials file.
+pub const CREDENTIALS_ENV: &str = "HRI_ZENOH_CREDENTIALS";
+/// The environment variable naming the folder of TLS files and dictionaries.
+pub const SECRETS_ENV: &str = "HRI_ZENOH_SECRETS";
+
+/// Config keys that hold file paths (resolved against the secrets folder).
+const PATH_KEYS: [&str; 6] = [
+    "transport/link/tls/root_ca_certificate",
+    "transport/link/tls/listen_private_key",
+    "transport/link/tls/listen_certificate",
+    "transport/link/tls/connect_private_key",
+    "transport/link/tls/connect_certificate",
+    "transport/auth/usrpwd/dictionary_file",
+];
+
+/// Reads a `user:password` file, refusing one that others can read.
+pub fn read_credentials(path: &Path) -> Result<(String, String), SessionError> {
+    let bad = |reason: String| SessionError::Credentials { path: path.display().to_string(), reason };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path).map_err(|e| bad(e.to_string()))?.permissions().mode() & 0o777;
+        if mode & 0o077 != 0 {
+            return Err(bad(format!("can be read by group or others (mode {mode:o}): chmod 600 it")));
+        }
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let line = text.lines().map(str::trim).find(|l| !l.is_empty()).unwrap_or("");
+    match line.split_once(':') {
+        Some((user, password)) if !user.trim().is_empty() && !password.trim().is_empty() => {
+            Ok((user.trim().to_string(), password.trim().to_string()))
+        }
+        _ => Err(bad("expected one line `user:password`".into())),
+    }
+}
+
+/// Applies secrets to `config`, read from `path`: relative file paths
+/// resolved against `secrets` (else the config's folder), the user and
+/// password from the `credentials` file.
+fn apply_secrets(
+    config: &mut zenoh::Config,
+    path: &Path,
+    secrets: Option<&Path>,
+    credentials: Option<&Path>,
+) -> Result<(), SessionError> {
+    let shown = path.display().to_string();
+    let base = match secrets {
+        Some(dir) => dir.to_path_buf(),
+        None => path.parent().map(Path::to_path_buf).unwrap_or_default(),
+    };
+    for key in PATH_KEYS {
+        let Ok(json) = config.get_json(key) else { continue };
+        let Ok(Some(file)) = serde_json::from_str::<Option<String>>(&json) else { continue };
+        if Path::new(&file).is_relative() {
+            let full = base.join(&file);
+            let quoted = serde_json::to_string(&full.display().to_string()).expect("a string");
+            config
+                .insert_json5(key, &quoted)
+                .map_err(|e| SessionError::Config { path: shown.clone(), reason: format!("{key}: {e}") })?;
+        }
+    }
+    if let Some(file) = credentials {
+        let (user, password) = read_credentials(file)?;
+        for (key, value) in [("transport/auth/usrpwd/user", user), ("transport/auth/usrpwd/password", password)] {
+            let quoted = serde_json::to_string(&value).expect("a string");
+            config
+                .insert_json5(key, &quoted)
+                .map_err(|e| SessionError::Config { path: shown.clone(), reason: format!("{key}: {e}") })?;
+        }
+    }
+    Ok(())
 }
 
 /// Endpoint overrides: where to listen, where to connect (each a list of
@@ -24,9 +109,22 @@ pub struct Endpoints {
     pub connect: Vec<String>,
 }
 
-/// Reads `path` and applies the overrides. Refuses a config that would
-/// multicast, whatever the file says.
+/// Reads `path` and applies the overrides and the secrets the environment
+/// names. Refuses a config that would multicast, whatever the file says.
 pub fn load_config(path: &Path, endpoints: &Endpoints) -> Result<zenoh::Config, SessionError> {
+    let secrets = std::env::var_os(SECRETS_ENV).map(std::path::PathBuf::from);
+    let credentials = std::env::var_os(CREDENTIALS_ENV).map(std::path::PathBuf::from);
+    load_config_with(path, endpoints, secrets.as_deref(), credentials.as_deref())
+}
+
+/// [`load_config`] with the secrets folder and credentials file given, not
+/// read from the environment.
+pub fn load_config_with(
+    path: &Path,
+    endpoints: &Endpoints,
+    secrets: Option<&Path>,
+    credentials: Option<&Path>,
+) -> Result<zenoh::Config, SessionError> {
     let shown = path.display().to_string();
     let mut config = zenoh::Config::from_file(path)
         .map_err(|e| SessionError::Config { path: shown.clone(), reason: e.to_string() })?;
@@ -45,6 +143,7 @@ pub fn load_config(path: &Path, endpoints: &Endpoints) -> Result<zenoh::Config, 
     if multicast.trim() != "false" {
         return Err(SessionError::Multicast(shown));
     }
+    apply_secrets(&mut config, path, secrets, credentials)?;
     Ok(config)
 }
 
@@ -71,9 +170,12 @@ mod tests {
 
     #[test]
     fn every_shipped_config_loads_with_multicast_off() {
-        for dir in ["local", "multi-site"] {
+        for dir in ["local", "multi-site", "secure"] {
             for entry in std::fs::read_dir(config_dir().join(dir)).unwrap() {
                 let path = entry.unwrap().path();
+                if path.extension().and_then(|e| e.to_str()) != Some("json5") {
+                    continue;
+                }
                 let config = load_config(&path, &Endpoints::default()).unwrap();
                 assert_eq!(config.get_json("scouting/multicast/enabled").unwrap(), "false", "{}", path.display());
                 let endpoints = format!(
@@ -84,6 +186,36 @@ mod tests {
                 assert!(endpoints.contains("127.0.0.1"), "{}: {endpoints}", path.display());
             }
         }
+    }
+
+    #[test]
+    fn secrets_come_from_their_own_files_and_a_readable_password_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let config_path = config_dir().join("secure/actor.json5");
+        let mut config = zenoh::Config::from_file(&config_path).unwrap();
+        let creds = dir.path().join("actor.credentials");
+        std::fs::write(&creds, "actor-lab-r1:s3cret:with-colon\n").unwrap();
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&creds, std::fs::Permissions::from_mode(0o600)).unwrap();
+        }
+        apply_secrets(&mut config, &config_path, Some(dir.path()), Some(&creds)).unwrap();
+        assert_eq!(config.get_json("transport/auth/usrpwd/user").unwrap(), "\"actor-lab-r1\"");
+        assert_eq!(config.get_json("transport/auth/usrpwd/password").unwrap(), "\"s3cret:with-colon\"");
+        let ca = config.get_json("transport/link/tls/root_ca_certificate").unwrap();
+        assert_eq!(ca, serde_json::to_string(&dir.path().join("ca.pem").display().to_string()).unwrap());
+
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&creds, std::fs::Permissions::from_mode(0o644)).unwrap();
+            let err = read_credentials(&creds).unwrap_err().to_string();
+            assert!(err.contains("chmod 600"), "{err}");
+            std::fs::set_permissions(&creds, std::fs::Permissions::from_mode(0o600)).unwrap();
+        }
+        std::fs::write(&creds, "no-colon\n").unwrap();
+        assert!(read_credentials(&creds).unwrap_err().to_string().contains("user:password"));
     }
 
     #[test]

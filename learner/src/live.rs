@@ -14,7 +14,9 @@ use crate::stats::EpisodeStats;
 use crate::{LearnerError, Result};
 use hri_broker::Endpoints;
 use hri_common::fleet::keys::{alive_key, sample_key, stats_key, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
-use hri_common::fleet::{EpisodeReport, ReplayStats, RobotId, SampleChunk, SampleRequest, WeightsMessage};
+use hri_common::fleet::{
+    EpisodeReport, ReplayStats, RobotId, SampleChunk, SampleRequest, WeightsMessage, WeightsSigner,
+};
 use hri_common::{Action, Events};
 use rand::RngCore;
 use std::collections::HashMap;
@@ -53,6 +55,8 @@ pub struct LiveRun {
     /// How long one replay-service query may take.
     pub query_timeout: Duration,
     pub backend: crate::backend::BackendChoice,
+    /// Signs every weights message (attachment); None: unsigned.
+    pub signer: Option<Arc<WeightsSigner>>,
 }
 
 fn zerr(e: impl std::fmt::Display) -> LearnerError {
@@ -97,6 +101,42 @@ impl ReplayMemory for RemoteReplay {
 
     fn sample_minibuffer(&self, n: usize, rng: &mut dyn RngCore) -> Result<Vec<Transition>> {
         let request = SampleRequest { count: n.clamp(1, u32::MAX as usize) as u32, seed: rng.next_u64() };
+        // A reply can be lost on the way without an error anywhere (seen
+        // over TLS with several robots streaming: the query ends with chunks
+        // missing); the request is asked again, a few times.
+        let mut attempt = 1;
+        let chunks = loop {
+            match self.ask_minibuffer(&request) {
+                Err(LearnerError::Replay(reason)) if reason.starts_with("incomplete") && attempt < SAMPLE_ATTEMPTS => {
+                    warn!(attempt, reason, "asking the replay service again");
+                    std::thread::sleep(Duration::from_secs(attempt as u64));
+                    attempt += 1;
+                }
+                other => break other?,
+            }
+        };
+        let mut out = Vec::with_capacity(n);
+        for t in chunks.into_iter().flat_map(|c| c.transitions) {
+            let key = StepKey { stream: self.stream(&t.robot), episode: t.episode, index: t.step };
+            out.push(Transition {
+                key,
+                state: Arc::new(t.state.into_state()),
+                action: Action::from_index(t.action as usize).unwrap_or(Action::Wait),
+                events: Events::from_array(t.events),
+                terminal: t.terminal,
+                next_state: t.next_state.map(|f| Arc::new(f.into_state())),
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Times a minibuffer is asked for before the learning phase fails.
+const SAMPLE_ATTEMPTS: u32 = 5;
+
+impl RemoteReplay {
+    /// One query for a minibuffer: its chunks in order, or why not.
+    fn ask_minibuffer(&self, request: &SampleRequest) -> Result<Vec<SampleChunk>> {
         let replies = self
             .session
             .get(sample_key(&self.shard))
@@ -137,19 +177,7 @@ impl ReplayMemory for RemoteReplay {
                 self.timeout.as_secs()
             )));
         }
-        let mut out = Vec::with_capacity(n);
-        for t in chunks.into_iter().flatten().flat_map(|c| c.transitions) {
-            let key = StepKey { stream: self.stream(&t.robot), episode: t.episode, index: t.step };
-            out.push(Transition {
-                key,
-                state: Arc::new(t.state.into_state()),
-                action: Action::from_index(t.action as usize).unwrap_or(Action::Wait),
-                events: Events::from_array(t.events),
-                terminal: t.terminal,
-                next_state: t.next_state.map(|f| Arc::new(f.into_state())),
-            });
-        }
-        Ok(out)
+        Ok(chunks.into_iter().flatten().collect())
     }
 }
 
@@ -160,8 +188,15 @@ pub struct LiveOutcome {
     pub checkpoint: Option<PathBuf>,
 }
 
+/// A weights message and its signature attachment, if signed.
+#[derive(Clone)]
+struct Signed {
+    bytes: Vec<u8>,
+    signature: Option<Vec<u8>>,
+}
+
 /// The newest Qnet, answered to `hri/v1/model/qnet/latest`.
-type Latest = Arc<Mutex<Option<Vec<u8>>>>;
+type Latest = Arc<Mutex<Option<Signed>>>;
 
 fn weights_message(
     dir: &Path,
@@ -180,6 +215,20 @@ fn publish(session: &zenoh::Session, key: &str, bytes: Vec<u8>) -> Result<()> {
     session.put(key, bytes).congestion_control(CongestionControl::Block).wait().map_err(zerr)
 }
 
+fn sign(signer: &Option<Arc<WeightsSigner>>, bytes: Vec<u8>) -> Signed {
+    let signature = signer.as_ref().map(|s| s.sign(&bytes));
+    Signed { bytes, signature }
+}
+
+fn publish_signed(session: &zenoh::Session, key: &str, m: Signed) -> Result<()> {
+    let put = session.put(key, m.bytes).congestion_control(CongestionControl::Block);
+    match m.signature {
+        Some(sig) => put.attachment(sig).wait(),
+        None => put.wait(),
+    }
+    .map_err(zerr)
+}
+
 /// Runs the learner until `run.episodes` learning phases are done.
 pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     let span = info_span!("learner", shard = %run.shard);
@@ -192,8 +241,12 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     let _latest_q = session
         .declare_queryable(QNET_LATEST)
         .callback(move |query| {
-            if let Some(bytes) = answer.lock().expect("latest lock").clone() {
-                let _ = query.reply(QNET_LATEST, bytes).wait();
+            if let Some(m) = answer.lock().expect("latest lock").clone() {
+                let reply = query.reply(QNET_LATEST, m.bytes);
+                let _ = match m.signature {
+                    Some(sig) => reply.attachment(sig).wait(),
+                    None => reply.wait(),
+                };
             }
         })
         .wait()
@@ -203,9 +256,9 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     let frame_size = run.config.frame_size;
     let mut checkpoint = None;
     if let (Some(done), Some(dir)) = (resumed_from, crate::checkpoint::latest_dir(&run.out)?) {
-        let bytes = weights_message(&dir, QNET_FILE, "qnet", done, frame_size, 0)?;
-        *latest.lock().expect("latest lock") = Some(bytes.clone());
-        publish(&session, QNET, bytes)?;
+        let m = sign(&run.signer, weights_message(&dir, QNET_FILE, "qnet", done, frame_size, 0)?);
+        *latest.lock().expect("latest lock") = Some(m.clone());
+        publish_signed(&session, QNET, m)?;
         info!(version = done, "published the resumed weights");
     }
     let mut last_total = match replay.stats()? {
@@ -271,10 +324,11 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         if !publish_now {
             continue;
         }
-        let qnet = weights_message(&dir, QNET_FILE, "qnet", version, frame_size, fleet_steps)?;
+        let qnet = sign(&run.signer, weights_message(&dir, QNET_FILE, "qnet", version, frame_size, fleet_steps)?);
         *latest.lock().expect("latest lock") = Some(qnet.clone());
-        publish(&session, QNET, qnet)?;
-        publish(&session, PNET, weights_message(&dir, PNET_FILE, "pnet", version, frame_size, fleet_steps)?)?;
+        publish_signed(&session, QNET, qnet)?;
+        let pnet = weights_message(&dir, PNET_FILE, "pnet", version, frame_size, fleet_steps)?;
+        publish_signed(&session, PNET, sign(&run.signer, pnet))?;
         let report = EpisodeReport {
             version,
             transitions: episode.transitions,

@@ -8,6 +8,7 @@ use hri_broker::fleet::{
 };
 use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
 use hri_common::fleet::ActorSummary;
+use hri_tests::small_fleet;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -19,23 +20,8 @@ fn configs() -> PathBuf {
 fn the_fleet_trains_shares_weights_and_stores_every_step_once() {
     let dir = tempfile::tempdir().unwrap();
     let options = FleetOptions {
-        out: dir.path().to_path_buf(),
-        configs: configs(),
-        port: free_port(),
-        frame_size: 100,
-        episodes: 2,
-        episode_steps: 100,
-        minibuffer: 100,
-        replays: 1,
-        learner_config: None,
-        steps_per_second: 20.0,
-        sites: [("cafeteria", "cafeteria"), ("reception", "reception"), ("common-room", "common-room")]
-            .iter()
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .collect(),
         replay_fed_steps: 60,
-        linger: Duration::from_secs(3),
-        timeout: Duration::from_secs(600),
+        ..small_fleet(dir.path(), configs(), &["cafeteria", "reception", "common-room"], false)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
     println!("{}", report.render());
@@ -69,7 +55,7 @@ struct Bench {
 impl Bench {
     fn new() -> Bench {
         let port = free_port();
-        let cmd = Cmdlines { configs: configs(), endpoint: format!("tcp/127.0.0.1:{port}") };
+        let cmd = Cmdlines::new(configs(), format!("tcp/127.0.0.1:{port}"));
         Bench { bins: Binaries::for_tests(), dir: tempfile::tempdir().unwrap(), port, cmd }
     }
 
@@ -292,11 +278,11 @@ fn a_site_router_bridged_to_the_central_router_carries_the_steps_up() {
     let site_args = [s("--config"), config("site-router.json5"), s("--listen"), at(site), s("--connect"), at(central)];
     let _site = start(&bins, "hri-router", "site", &site_args, &logs).unwrap();
     assert!(wait_for_port(&format!("127.0.0.1:{site}"), Duration::from_secs(20)));
-    let central_cmd = Cmdlines { configs: multi.clone(), endpoint: at(central) };
+    let central_cmd = Cmdlines::new(multi.clone(), at(central));
     let mut replay_args = central_cmd.replay(&dir.path().join("replay"));
     replay_args[1] = config("central-client.json5");
     let _replay = start(&bins, "hri-replay", "replay", &replay_args, &logs).unwrap();
-    let site_cmd = Cmdlines { configs: multi.clone(), endpoint: at(site) };
+    let site_cmd = Cmdlines::new(multi.clone(), at(site));
     let spec = ActorSpec {
         site: "cafeteria".into(),
         robot: "r1".into(),

@@ -3,3 +3,4 @@
 mod fleet;
 mod learning;
 mod resume;
+mod secure;

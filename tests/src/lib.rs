@@ -79,3 +79,31 @@ pub fn greedy_actions(qnet: &DualQnet, states: &[&State]) -> Vec<Action> {
     }
     out
 }
+
+/// The small fleet the multi-process tests run: one simulated robot per
+/// site (the site's preset scene), 100x100 frames, 2 episodes of 100 steps,
+/// one minibuffer of 100 per phase, 20 steps/s.
+pub fn small_fleet(
+    out: &std::path::Path,
+    configs: std::path::PathBuf,
+    sites: &[&str],
+    secure: bool,
+) -> hri_broker::fleet::FleetOptions {
+    hri_broker::fleet::FleetOptions {
+        out: out.to_path_buf(),
+        configs,
+        port: hri_broker::processes::free_port(),
+        frame_size: TEST_FRAME_SIZE,
+        episodes: 2,
+        episode_steps: 100,
+        minibuffer: 100,
+        replays: 1,
+        learner_config: None,
+        steps_per_second: 20.0,
+        sites: sites.iter().map(|s| (s.to_string(), s.to_string())).collect(),
+        replay_fed_steps: 0,
+        linger: std::time::Duration::from_secs(3),
+        timeout: std::time::Duration::from_secs(600),
+        secure,
+    }
+}

@@ -6,6 +6,7 @@ use hri_actor::contact_sheet::{contact_sheet_scaled, step_caption};
 use hri_actor::env::playback::DatasetPlayback;
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::env::Environment;
+use hri_actor::fleet::follower::{WeightsTrust, MAX_VERSION_JUMP};
 use hri_actor::fleet::{run_actor, ActorRun, EpsilonSchedule, EpsilonScope};
 use hri_actor::oracle::table::{calibration_lines, scene_lines};
 use hri_actor::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings};
@@ -16,7 +17,7 @@ use hri_actor::ToyScene;
 use hri_broker::router::wait_for_shutdown;
 use hri_broker::Endpoints;
 use hri_common::dataset::{DatasetReader, DatasetWriter};
-use hri_common::fleet::RobotId;
+use hri_common::fleet::{RobotId, WeightsKey};
 use hri_common::model::PAPER_FRAME_SIZE;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -154,6 +155,13 @@ enum Command {
         /// Seconds between readout lines (steps/s, outbox depth, version).
         #[arg(long, default_value_t = 5)]
         readout_s: u64,
+        /// The learner's public key (hex, from `hri-learner keygen`): weights
+        /// not signed by it are refused. Without it weights are taken unsigned.
+        #[arg(long)]
+        weights_key: Option<PathBuf>,
+        /// Refuse weights whose version is more than this above the one in use.
+        #[arg(long, default_value_t = MAX_VERSION_JUMP)]
+        max_version_jump: u64,
     },
     /// What a perfect predictor could know of a scene: fork the hidden world
     /// of each random-policy state many times per action (nothing rendered)
@@ -251,8 +259,13 @@ fn run(cli: Cli) -> Result<()> {
             steps_per_second,
             drain_timeout_s,
             readout_s,
+            weights_key,
+            max_version_jump,
         } => {
             let robot = RobotId::new(&site, &robot)?;
+            let key = weights_key
+                .map(|p| WeightsKey::load(&p).with_context(|| format!("--weights-key {}", p.display())))
+                .transpose()?;
             let (environment, description) = environment(&env)?;
             if !steps_per_second.is_finite() || steps_per_second < 0.0 {
                 bail!("--steps-per-second must be >= 0, got {steps_per_second}");
@@ -268,6 +281,7 @@ fn run(cli: Cli) -> Result<()> {
                 seed: env.seed,
                 drain_timeout: Duration::from_secs(drain_timeout_s),
                 readout_every: Duration::from_secs(readout_s.max(1)),
+                trust: WeightsTrust { key, max_version_jump },
             };
             let runtime = tokio::runtime::Runtime::new()?;
             let summary = runtime.block_on(async {

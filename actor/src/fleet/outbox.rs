@@ -5,11 +5,17 @@
 //! back (a Zenoh `put` returns Ok for samples a dying link drops later, so
 //! only an end-to-end acknowledgement counts).
 //!
-//! Layout: `outbox.json` (the outbox's random id and the acknowledged
-//! position) and one file per unacknowledged step, `{seq:012}.step`, holding
-//! the encoded step message. Files are written to a temporary name, synced,
-//! then renamed.
+//! Layout: `outbox.json` (the outbox's random id, the acknowledged position
+//! and the content chain up to it) and one file per unacknowledged step,
+//! `{seq:012}.step`, holding the encoded step message. Files are written to a
+//! temporary name, synced, then renamed.
+//!
+//! The outbox keeps the content chain ([`StepChain`]) over every step it ever
+//! held, so what the replay service stored can be compared with what this
+//! robot sent, byte for byte, not only counted.
 
+use hri_common::fleet::digest::step_digest;
+use hri_common::fleet::StepChain;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -37,13 +43,24 @@ struct OutboxState {
     /// episodes from here, so no (episode, step) is ever used twice.
     #[serde(default)]
     episodes: u32,
+    /// The content chain over steps `0..acked`; None in an outbox written
+    /// before chains were kept (with steps acknowledged already).
+    #[serde(default)]
+    acked_chain: Option<StepChain>,
+}
+
+struct Pending {
+    path: PathBuf,
+    digest: [u8; 32],
 }
 
 pub struct Outbox {
     dir: PathBuf,
     state: OutboxState,
     next_seq: u64,
-    pending: BTreeMap<u64, PathBuf>,
+    pending: BTreeMap<u64, Pending>,
+    /// The content chain over steps `0..next_seq`.
+    chain: Option<StepChain>,
 }
 
 impl Outbox {
@@ -55,7 +72,12 @@ impl Outbox {
             Ok(bytes) => serde_json::from_slice(&bytes)
                 .map_err(|e| OutboxError { path: state_path.display().to_string(), source: io::Error::other(e) })?,
             Err(e) if e.kind() == io::ErrorKind::NotFound => {
-                let state = OutboxState { id: rand::rng().random(), acked: 0, episodes: 0 };
+                let state = OutboxState {
+                    id: rand::rng().random(),
+                    acked: 0,
+                    episodes: 0,
+                    acked_chain: Some(StepChain::default()),
+                };
                 write_synced(&state_path, &serde_json::to_vec(&state).expect("serialisable"))?;
                 state
             }
@@ -72,13 +94,33 @@ impl Outbox {
             match seq {
                 Some(seq) if seq < state.acked => std::fs::remove_file(&path).map_err(err(&path))?,
                 Some(seq) => {
-                    pending.insert(seq, path);
+                    let digest = step_digest(&std::fs::read(&path).map_err(err(&path))?);
+                    pending.insert(seq, Pending { path, digest });
                 }
                 None => {}
             }
         }
+        let mut state = state;
+        if state.acked_chain.is_none() && state.acked == 0 {
+            state.acked_chain = Some(StepChain::default());
+        }
         let next_seq = pending.keys().next_back().map_or(state.acked, |s| s + 1).max(state.acked);
-        Ok(Outbox { dir: dir.to_path_buf(), state, next_seq, pending })
+        let mut outbox = Outbox { dir: dir.to_path_buf(), state, next_seq, pending, chain: None };
+        outbox.chain = outbox.state.acked_chain.and_then(|c| outbox.fold(c, next_seq));
+        Ok(outbox)
+    }
+
+    /// `chain` extended with the pending steps up to `to`; None when one is missing.
+    fn fold(&self, mut chain: StepChain, to: u64) -> Option<StepChain> {
+        while chain.next < to {
+            chain.extend(&self.pending.get(&chain.next)?.digest);
+        }
+        Some(chain)
+    }
+
+    /// The content chain over every step this outbox held (`0..next_seq`).
+    pub fn chain(&self) -> Option<StepChain> {
+        self.chain
     }
 
     pub fn id(&self) -> u64 {
@@ -118,8 +160,13 @@ impl Outbox {
     pub fn push(&mut self, encode: impl FnOnce(u64) -> Vec<u8>) -> Result<u64, OutboxError> {
         let seq = self.next_seq;
         let path = self.dir.join(format!("{seq:012}.step"));
-        write_synced(&path, &encode(seq))?;
-        self.pending.insert(seq, path);
+        let bytes = encode(seq);
+        write_synced(&path, &bytes)?;
+        let digest = step_digest(&bytes);
+        self.pending.insert(seq, Pending { path, digest });
+        if let Some(c) = &mut self.chain {
+            c.extend(&digest);
+        }
         self.next_seq += 1;
         Ok(seq)
     }
@@ -131,7 +178,7 @@ impl Outbox {
 
     pub fn read(&self, seq: u64) -> Result<Option<Vec<u8>>, OutboxError> {
         match self.pending.get(&seq) {
-            Some(path) => std::fs::read(path).map(Some).map_err(err(path)),
+            Some(p) => std::fs::read(&p.path).map(Some).map_err(err(&p.path)),
             None => Ok(None),
         }
     }
@@ -143,12 +190,13 @@ impl Outbox {
             return Ok(0);
         }
         let next_expected = next_expected.min(self.next_seq);
+        self.state.acked_chain = self.state.acked_chain.and_then(|c| self.fold(c, next_expected));
         self.state.acked = next_expected;
         write_synced(&self.dir.join("outbox.json"), &serde_json::to_vec(&self.state).expect("serialisable"))?;
         let gone: Vec<u64> = self.pending.range(..next_expected).map(|(s, _)| *s).collect();
         for seq in &gone {
-            if let Some(path) = self.pending.remove(seq) {
-                std::fs::remove_file(&path).map_err(err(&path))?;
+            if let Some(p) = self.pending.remove(seq) {
+                std::fs::remove_file(&p.path).map_err(err(&p.path))?;
             }
         }
         Ok(gone.len())
@@ -191,6 +239,18 @@ mod tests {
         o.start_episode(3).unwrap();
         drop(o);
         assert_eq!(Outbox::open(dir.path()).unwrap().episodes(), 4);
+        // The chain covers every step held, across acknowledgements and restarts.
+        let mut expected = StepChain::default();
+        for i in 0..5u8 {
+            expected.extend(&step_digest(&[i, i]));
+        }
+        let mut o = Outbox::open(dir.path()).unwrap();
+        assert_eq!(o.chain(), Some(expected), "all acknowledged: from outbox.json alone");
+        o.push(|seq| vec![9, seq as u8]).unwrap();
+        drop(o);
+        let o = Outbox::open(dir.path()).unwrap();
+        expected.extend(&step_digest(&[9, 5]));
+        assert_eq!(o.chain(), Some(expected), "folded again from the pending file on open");
         // Another folder is another outbox.
         let other = tempfile::tempdir().unwrap();
         assert_ne!(Outbox::open(other.path()).unwrap().id(), id);

@@ -4,7 +4,7 @@
 //! network in their own tasks.
 
 use super::epsilon::{EpsilonSchedule, EpsilonScope};
-use super::follower::{follow_weights, NewWeights};
+use super::follower::{follow_weights, NewWeights, WeightsTrust};
 use super::outbox::Outbox;
 use super::uplink::run_uplink;
 use crate::env::Environment;
@@ -38,6 +38,8 @@ pub struct ActorRun {
     pub drain_timeout: Duration,
     /// How often to log the readout.
     pub readout_every: Duration,
+    /// Whose weights this robot takes, and how far a version may jump.
+    pub trust: WeightsTrust,
 }
 
 /// Epsilon-greedy over the newest weights, random until the first arrive.
@@ -133,7 +135,12 @@ async fn act(
         seed,
         drain_timeout,
         readout_every,
+        trust,
     } = run;
+    match &trust.key {
+        Some(key) => info!(key = key.id_hex(), "weights are taken only when signed by the learner's key"),
+        None => warn!("no learner key configured: weights are taken unsigned (pass --weights-key)"),
+    }
     let outbox = Arc::new(Mutex::new(Outbox::open(&outbox_dir).map_err(|e| e.to_string())?));
     {
         let o = outbox.lock().expect("outbox lock");
@@ -146,7 +153,7 @@ async fn act(
         .map_err(|e| e.to_string())?;
     let (weights_tx, weights_rx) = std::sync::mpsc::channel();
     let frame_size = env.frame_size();
-    let follower = tokio::spawn(follow_weights(session.clone(), frame_size, weights_tx));
+    let follower = tokio::spawn(follow_weights(session.clone(), trust, frame_size, weights_tx));
     let (stop_tx, stop_rx) = watch::channel(false);
     let uplink = tokio::spawn(run_uplink(session.clone(), robot.clone(), outbox.clone(), stop_rx));
 
@@ -260,5 +267,8 @@ async fn act(
         outbox_depth: o.depth(),
         acknowledged: o.acked().min(taken as u64),
         resends,
+        outbox: o.id(),
+        next_seq: o.next_seq(),
+        digest: o.chain().map(|c| c.hex()),
     })
 }

@@ -1,21 +1,20 @@
 //! Sends the outbox to the replay service and applies its acknowledgements.
 //!
-//! Up to `WINDOW` steps are in flight beyond the acknowledged position. When
+//! Up to [`UPLINK_WINDOW`] steps are in flight beyond the acknowledged position. When
 //! no acknowledgement has moved it for `RESEND_AFTER`, everything from the
 //! acknowledged position is sent again (go-back-N): after an outage the
 //! replay service drops what it already has as duplicates and acknowledges
-//! again. Sending runs in its own task, so acting never waits for it.
+//! again. The replay service refuses a sequence number beyond that window
+//! (it is a protocol constant). Sending runs in its own task, so acting never waits for it.
 
 use super::outbox::Outbox;
-use hri_common::fleet::{AckMessage, RobotId};
+use hri_common::fleet::{AckMessage, RobotId, UPLINK_WINDOW};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::sync::watch;
 use tracing::{debug, info, warn};
 use zenoh::qos::CongestionControl;
 
-/// Steps in flight beyond the acknowledged position.
-pub const WINDOW: u64 = 32;
 /// Without an acknowledgement for this long, resend from the acknowledged position.
 pub const RESEND_AFTER: Duration = Duration::from_secs(2);
 
@@ -74,7 +73,7 @@ pub async fn run_uplink(
                         next_to_send = o.acked();
                         last_progress = Instant::now();
                     }
-                    let room = (o.acked() + WINDOW).saturating_sub(next_to_send) as usize;
+                    let room = (o.acked() + UPLINK_WINDOW).saturating_sub(next_to_send) as usize;
                     let seqs = o.pending_from(next_to_send, room);
                     let batch: Vec<(u64, Vec<u8>)> = seqs.into_iter().filter_map(|s| o.read(s).ok().flatten().map(|b| (s, b))).collect();
                     batch

@@ -17,9 +17,14 @@ struct Cli {
     /// when it holds an earlier hri-fleet run.
     #[arg(long, default_value = "runs/fleet")]
     out: PathBuf,
-    /// The Zenoh configs.
-    #[arg(long, default_value = "broker-config/local")]
-    configs: PathBuf,
+    /// The Zenoh configs (default: broker-config/local, or broker-config/secure with --secure).
+    #[arg(long)]
+    configs: Option<PathBuf>,
+    /// Run on the secure profile: TLS with client certificates, a password
+    /// per role and robot, access control that denies by default. A test CA,
+    /// certificates and passwords are made for the run in OUT/secrets.
+    #[arg(long)]
+    secure: bool,
     /// The router's port on 127.0.0.1.
     #[arg(long, default_value_t = 7447)]
     port: u16,
@@ -67,7 +72,9 @@ fn main() -> Result<()> {
     std::fs::write(cli.out.join(MARKER), b"written by hri-fleet\n")?;
     let options = FleetOptions {
         out: cli.out,
-        configs: cli.configs,
+        configs: cli
+            .configs
+            .unwrap_or_else(|| PathBuf::from(if cli.secure { "broker-config/secure" } else { "broker-config/local" })),
         port: cli.port,
         frame_size: cli.frame_size,
         episodes: cli.episodes,
@@ -83,6 +90,7 @@ fn main() -> Result<()> {
         replay_fed_steps: cli.replay_fed_steps,
         linger: Duration::from_secs(cli.linger_s),
         timeout: Duration::from_secs(cli.timeout_min * 60),
+        secure: cli.secure,
     };
     println!("starting the fleet in {} (logs in {}/logs)", options.out.display(), options.out.display());
     let report = run_fleet(&Binaries::beside_current_exe(), &options)?;

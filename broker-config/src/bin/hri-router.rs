@@ -1,14 +1,18 @@
 //! `hri-router`: a Zenoh router with one of the fleet's router configs.
 
 use anyhow::Result;
-use clap::Parser;
+use clap::{Parser, Subcommand};
 use hri_broker::router::run_router;
 use hri_broker::Endpoints;
+use hri_common::fleet::RobotId;
 use std::path::PathBuf;
 
 #[derive(Parser)]
 #[command(name = "hri-router", version, about = "The fleet's Zenoh router (a Zenoh session in router mode)")]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
     /// A router config, e.g. broker-config/local/router.json5.
     #[arg(long, default_value = "broker-config/local/router.json5")]
     config: PathBuf,
@@ -20,10 +24,33 @@ struct Cli {
     connect: Vec<String>,
 }
 
+#[derive(Subcommand)]
+enum Command {
+    /// Print the secure profile's `access_control` section (json5) for a
+    /// fleet: deny by default, one subject per robot (see broker-config/secure/).
+    Acl {
+        /// A robot of the fleet as SITE/ROBOT (repeatable).
+        #[arg(long = "robot", required = true)]
+        robots: Vec<String>,
+    },
+}
+
 #[tokio::main]
 async fn main() -> Result<()> {
     hri_common::telemetry::init_tracing();
     let cli = Cli::parse();
+    if let Some(Command::Acl { robots }) = cli.command {
+        let robots = robots
+            .iter()
+            .map(|r| {
+                let (site, robot) =
+                    r.split_once('/').ok_or_else(|| anyhow::anyhow!("--robot {r:?}: use SITE/ROBOT"))?;
+                Ok(RobotId::new(site, robot)?)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        println!("{}", serde_json::to_string_pretty(&hri_broker::acl::access_control(&robots))?);
+        return Ok(());
+    }
     run_router(&cli.config, &Endpoints { listen: cli.listen, connect: cli.connect }).await?;
     Ok(())
 }

@@ -90,6 +90,12 @@ pub struct StepMessage {
     pub timestamp_ms: u64,
 }
 
+/// Steps an actor's uplink may have in flight beyond the replay service's
+/// acknowledgement. The replay service refuses a sequence number at or
+/// beyond `next_expected + UPLINK_WINDOW`: no honest uplink sends one, and a
+/// forger who guesses ahead cannot reserve a robot's future steps.
+pub const UPLINK_WINDOW: u64 = 32;
+
 /// How an action was chosen, for the step message.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChoiceInfo {
@@ -266,6 +272,10 @@ pub struct RobotCounts {
     pub duplicates: u64,
     /// The acknowledgement: every seq below this is stored.
     pub next_expected: u64,
+    /// The content chain over the stored steps `0..next_expected`
+    /// ([`super::digest::StepChain`], hex): equal to the robot's own at that
+    /// position only if every step stored is the one it sent.
+    pub digest: String,
 }
 
 /// What a replay shard holds.
@@ -278,8 +288,11 @@ pub struct ReplayStats {
     /// Transitions that can be sampled now (linked to a successor, or terminal).
     pub sampleable: u64,
     pub evicted: u64,
-    /// Messages refused (bad schema, size, content), by any sender.
+    /// Messages refused (bad schema, size, content, wrong key, beyond the window), by any sender.
     pub refused: u64,
+    /// Of those, steps refused because their sequence number was beyond what
+    /// the robot's uplink can have in flight ([`UPLINK_WINDOW`]).
+    pub beyond_window: u64,
     pub robots: Vec<RobotCounts>,
 }
 
@@ -372,6 +385,26 @@ mod tests {
         StepMessage::new(RobotId::new("reception", "r1").unwrap(), 9, 41, &step, choice, 1_700_000_000_000)
     }
 
+    fn sample_stats() -> ReplayStats {
+        ReplayStats {
+            shard: "main".into(),
+            capacity: 10,
+            in_memory: 1,
+            sampleable: 0,
+            evicted: 0,
+            refused: 0,
+            beyond_window: 0,
+            robots: vec![RobotCounts {
+                robot: RobotId::new("s", "r").unwrap(),
+                outbox: 1,
+                stored: 1,
+                duplicates: 0,
+                next_expected: 1,
+                digest: "00".repeat(32),
+            }],
+        }
+    }
+
     #[test]
     fn a_step_round_trips_and_never_carries_the_label() {
         let m = step_message(100);
@@ -389,7 +422,13 @@ mod tests {
         let bytes = step_message(100).to_bytes();
         let mut other = bytes.clone();
         other[4..6].copy_from_slice(&(SCHEMA_VERSION + 1).to_le_bytes());
-        assert_eq!(StepMessage::from_bytes(&other), Err(WireError::Schema { found: 2, expected: 1 }));
+        assert_eq!(StepMessage::from_bytes(&other), Err(WireError::Schema { found: 3, expected: 2 }));
+        let mut schema_1 = bytes.clone();
+        schema_1[4..6].copy_from_slice(&1u16.to_le_bytes());
+        assert!(StepMessage::from_bytes(&schema_1).is_ok(), "a schema-1 step is still read");
+        let mut stats_1 = ReplayStats::from_bytes(&sample_stats().to_bytes()).unwrap().to_bytes();
+        stats_1[4..6].copy_from_slice(&1u16.to_le_bytes());
+        assert_eq!(ReplayStats::from_bytes(&stats_1), Err(WireError::Schema { found: 1, expected: 2 }));
         assert_eq!(StepMessage::from_bytes(b"{\"json\": 1}"), Err(WireError::NotOurs));
         assert_eq!(StepMessage::from_bytes(&bytes[..3]), Err(WireError::Truncated(3)));
         assert!(matches!(AckMessage::from_bytes(&bytes), Err(WireError::WrongKind { .. })));

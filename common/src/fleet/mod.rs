@@ -1,17 +1,22 @@
 //! What travels between the fleet's processes: the key space ([`keys`]), the
-//! wire format ([`wire`]) and the messages ([`messages`]). No sockets here:
+//! wire format ([`wire`]), the messages ([`messages`]), the weights'
+//! signatures ([`signing`]) and the steps' content chain ([`digest`]). No sockets here:
 //! the Zenoh sessions live in the actor, the replay service, the learner and
 //! the router.
 
+pub mod digest;
 pub mod keys;
 pub mod messages;
+pub mod signing;
 pub mod summary;
 pub mod wire;
 
+pub use digest::StepChain;
 pub use keys::RobotId;
 pub use messages::{
     AckMessage, ChoiceInfo, EpisodeReport, Frames, ReplayStats, RobotCounts, SampleChunk, SampleRequest, StepMessage,
-    TransitionMessage, WeightsMessage,
+    TransitionMessage, WeightsMessage, UPLINK_WINDOW,
 };
+pub use signing::{SignatureError, WeightsKey, WeightsSigner};
 pub use summary::{ActorSummary, SUMMARY_MARKER};
 pub use wire::WireError;

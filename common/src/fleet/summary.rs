@@ -23,6 +23,12 @@ pub struct ActorSummary {
     pub acknowledged: u64,
     /// Times the uplink went back and resent unacknowledged steps (outages).
     pub resends: u64,
+    /// The robot's outbox and how many steps it ever held (its next seq).
+    pub outbox: u64,
+    pub next_seq: u64,
+    /// The outbox's content chain over steps `0..next_seq` (hex), to compare
+    /// with the replay's; None for an outbox begun before chains were kept.
+    pub digest: Option<String>,
 }
 
 impl ActorSummary {

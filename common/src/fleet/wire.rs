@@ -14,7 +14,11 @@ use serde::Serialize;
 /// First bytes of every fleet message.
 pub const MAGIC: [u8; 4] = *b"HRIF";
 /// Version of the message schema; a peer with another one is refused.
-pub const SCHEMA_VERSION: u16 = 1;
+/// 2: the replay's stats carry each stream's content digest (issue 19).
+pub const SCHEMA_VERSION: u16 = 2;
+/// Step messages did not change from schema 1 to 2, so steps written by a
+/// schema-1 build (in an outbox or the replay log) are still read, not lost.
+const STEP_SCHEMAS: [u16; 2] = [1, 2];
 /// Magic, schema version (u16 LE), kind (u8).
 pub const HEADER_LEN: usize = 7;
 /// The largest message accepted, bytes: a sample chunk of 8 transitions at
@@ -87,10 +91,12 @@ pub fn peek_kind(bytes: &[u8]) -> Result<MessageKind, WireError> {
         return Err(WireError::NotOurs);
     }
     let schema = u16::from_le_bytes([bytes[4], bytes[5]]);
-    if schema != SCHEMA_VERSION {
+    let kind = MessageKind::from_u8(bytes[6]);
+    let readable = schema == SCHEMA_VERSION || (kind == Some(MessageKind::Step) && STEP_SCHEMAS.contains(&schema));
+    if !readable {
         return Err(WireError::Schema { found: schema, expected: SCHEMA_VERSION });
     }
-    MessageKind::from_u8(bytes[6]).ok_or(WireError::UnknownKind(bytes[6]))
+    kind.ok_or(WireError::UnknownKind(bytes[6]))
 }
 
 /// Decodes a message that must be of kind `expected`.

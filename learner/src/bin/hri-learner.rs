@@ -29,6 +29,15 @@ enum Command {
     Train(TrainLiveArgs),
     /// Print the default training configuration as TOML (a starting point for --config).
     DefaultConfig,
+    /// Make the learner's weights-signing key pair: {out}/{name}.key (private,
+    /// mode 600, for `train --signing-key`) and {out}/{name}.pub (for each
+    /// robot's `--weights-key`).
+    Keygen {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "weights-signing")]
+        name: String,
+    },
 }
 
 #[derive(Args)]
@@ -82,6 +91,10 @@ struct TrainLiveArgs {
     /// Seconds one replay query may take (a 2000-transition minibuffer at 198x198 is 2.5 GB).
     #[arg(long, default_value_t = 300)]
     query_timeout_s: u64,
+    /// Sign every weights message with this private key (`hri-learner keygen`);
+    /// robots given the public key refuse weights not signed by it.
+    #[arg(long)]
+    signing_key: Option<PathBuf>,
     #[command(flatten)]
     settings: Settings,
 }
@@ -184,6 +197,13 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::TrainOffline(args) => train(args),
         Command::Train(args) => train_live(args),
+        Command::Keygen { out, name } => {
+            hri_common::fleet::keys::check_id("key name", &name)?;
+            let (private, public) = hri_common::fleet::signing::write_key_pair(&out, &name)?;
+            println!("private key: {} (keep it on the learner only)", private.display());
+            println!("public key:  {} (give it to every robot: --weights-key)", public.display());
+            Ok(())
+        }
     }
 }
 
@@ -236,6 +256,13 @@ fn train_live(args: TrainLiveArgs) -> Result<()> {
         resume: args.settings.resume,
         backend: args.settings.backend()?,
         query_timeout: Duration::from_secs(args.query_timeout_s.max(1)),
+        signer: args
+            .signing_key
+            .map(|p| {
+                hri_common::fleet::WeightsSigner::load(&p).with_context(|| format!("--signing-key {}", p.display()))
+            })
+            .transpose()?
+            .map(std::sync::Arc::new),
     };
     let outcome = hri_learner::live::train_live(&run)?;
     println!("trained {} episodes from the fleet; checkpoints in {}", outcome.history.len(), run.out.display());

@@ -4,8 +4,10 @@
 //!
 //! - [`store`]: de-duplication, successor links, FIFO memory, ack state;
 //! - [`log`]: the append-only log that makes an acknowledgement a promise;
+//! - [`heads`]: where every stream stands, saved with each sync;
 //! - [`service`]: the Zenoh side.
 
+pub mod heads;
 pub mod log;
 pub mod service;
 pub mod store;

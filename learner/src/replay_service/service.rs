@@ -6,9 +6,11 @@
 //! sent something since gets its acknowledgement. Duplicates are acknowledged
 //! again, so an actor that missed an acknowledgement learns it on its resend.
 
+use super::heads;
 use super::log::StepLog;
 use super::store::{transition_message, Accepted, ReplayStore};
 use crate::{LearnerError, Result};
+use hri_common::fleet::digest::step_digest;
 use hri_common::fleet::keys::{alive_key, sample_key, stats_key, ALL_STEPS};
 use hri_common::fleet::{RobotId, SampleChunk, SampleRequest, StepMessage};
 use std::collections::BTreeSet;
@@ -56,17 +58,21 @@ pub async fn run_replay(
     let span = info_span!("replay", shard = %config.shard);
     async move {
         let (mut log, records) = StepLog::open(&config.dir, config.records_per_segment)?;
-        let mut store = ReplayStore::new(config.capacity);
+        let mut store = match heads::load(&config.dir)? {
+            Some(h) => ReplayStore::with_heads(config.capacity, h),
+            None => ReplayStore::new(config.capacity),
+        };
         let mut replayed = 0u64;
         for bytes in &records {
             match StepMessage::from_bytes(bytes) {
                 Ok(m) => {
-                    store.accept(m)?;
+                    store.replay_record(m, step_digest(bytes))?;
                     replayed += 1;
                 }
                 Err(e) => warn!(error = %e, "skipping an unreadable record of the replay log"),
             }
         }
+        heads::save(&config.dir, store.heads())?;
         log.compact(config.capacity as u64)?;
         let stats = store.stats(&config.shard);
         info!(replayed, in_memory = stats.in_memory, robots = stats.robots.len(), "replay memory rebuilt from the log");
@@ -95,8 +101,18 @@ pub async fn run_replay(
                     match StepMessage::from_bytes(&bytes) {
                         Ok(m) if RobotId::from_step_key(&from).as_ref() == Some(&m.robot) => {
                             let outbox = (m.robot.clone(), m.outbox);
-                            if s.store.accept(m)? == Accepted::New {
-                                s.log.append(&bytes)?;
+                            let seq = m.seq;
+                            match s.store.accept(m, step_digest(&bytes))? {
+                                Accepted::New => s.log.append(&bytes)?,
+                                Accepted::Duplicate => {}
+                                Accepted::BeyondWindow => {
+                                    warn!(key = %from, seq, "refused a step beyond the robot's uplink window");
+                                    continue;
+                                }
+                                Accepted::Conflict => {
+                                    warn!(key = %from, seq, "refused a step whose (episode, step) is stored under another seq");
+                                    continue;
+                                }
                             }
                             s.to_ack.insert(outbox);
                         }
@@ -117,6 +133,8 @@ pub async fn run_replay(
                             continue;
                         }
                         s.log.sync()?;
+                        // Where every stream stands, before any segment goes.
+                        heads::save(&config.dir, s.store.heads())?;
                         // The log keeps what memory holds (FIFO): older segments go.
                         let keep = s.store.in_memory();
                         s.log.compact(keep)?;
@@ -185,6 +203,7 @@ pub async fn run_replay(
         }
         let mut s = shared.lock().expect("replay lock");
         s.log.sync()?;
+        heads::save(&config.dir, s.store.heads())?;
         info!("replay service stopped");
         Ok(())
     }

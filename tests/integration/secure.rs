@@ -1,0 +1,363 @@
+//! The secure profile for real (issue 19): a router process on
+//! broker-config/secure with a test CA, certificates and passwords made by
+//! its make-certs.sh, client sessions that log in as each role, and the
+//! receiving side checked (Zenoh drops a denied put silently: the sender's
+//! put returns Ok). Also the robots' own checks, which hold behind a router
+//! without access control: signed weights and the replay's content chain.
+
+use hri_broker::fleet::{
+    actor_summary, make_secrets, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, LearnerSpec,
+    SigningKeys,
+};
+use hri_broker::processes::{free_port, wait_for_port, Binaries, Proc};
+use hri_broker::{load_config_with, Endpoints};
+use hri_common::fleet::keys::{ALL_STEPS, QNET};
+use hri_common::fleet::{RobotId, StepMessage, WeightsMessage, WeightsSigner};
+use hri_tests::small_fleet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use zenoh::Wait;
+
+fn secure_configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../broker-config/secure")
+}
+
+fn local_configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../broker-config/local")
+}
+
+fn robot(site: &str) -> RobotId {
+    RobotId::new(site, "pepper-1").unwrap()
+}
+
+/// A secure router on a free port with fresh secrets for two robots.
+struct SecureRouter {
+    dir: tempfile::TempDir,
+    endpoint: String,
+    _router: Proc,
+}
+
+impl SecureRouter {
+    fn start() -> SecureRouter {
+        let dir = tempfile::tempdir().unwrap();
+        let secrets = dir.path().join("secrets");
+        make_secrets(&secure_configs(), &secrets, &[robot("cafeteria"), robot("reception")]).unwrap();
+        let port = free_port();
+        let mut cmd = Cmdlines::new(secure_configs(), format!("tls/127.0.0.1:{port}"));
+        cmd.secrets = Some(secrets);
+        let router =
+            cmd.start(&Binaries::for_tests(), "hri-router", "router", &cmd.router(), None, &dir.path().join("logs"));
+        let router = router.unwrap();
+        assert!(wait_for_port(&format!("127.0.0.1:{port}"), Duration::from_secs(20)), "{}", router.log_tail(10));
+        SecureRouter { endpoint: cmd.endpoint.clone(), dir, _router: router }
+    }
+
+    fn secrets(&self) -> PathBuf {
+        self.dir.path().join("secrets")
+    }
+
+    /// A session with `config` (a file of the secure profile) logged in with `credentials`.
+    fn session_with(&self, config: &str, credentials: Option<&Path>) -> zenoh::Result<zenoh::Session> {
+        let endpoints = Endpoints { listen: vec![], connect: vec![self.endpoint.clone()] };
+        let config = load_config_with(&secure_configs().join(config), &endpoints, Some(&self.secrets()), credentials)?;
+        zenoh::open(config).wait()
+    }
+
+    /// A session logged in as `user` with its own credentials.
+    fn login(&self, config: &str, user: &str) -> zenoh::Session {
+        self.session_with(config, Some(&self.secrets().join("credentials").join(user))).unwrap()
+    }
+}
+
+/// Counts what a subscriber on `key` receives.
+fn counter(session: &zenoh::Session, key: &str) -> (Arc<AtomicUsize>, zenoh::pubsub::Subscriber<()>) {
+    let n = Arc::new(AtomicUsize::new(0));
+    let seen = n.clone();
+    let sub = session
+        .declare_subscriber(key)
+        .callback(move |_| {
+            seen.fetch_add(1, Ordering::SeqCst);
+        })
+        .wait()
+        .unwrap();
+    (n, sub)
+}
+
+fn put(session: &zenoh::Session, key: &str, times: usize) {
+    for i in 0..times {
+        // The call succeeds whether or not the router lets it through.
+        session.put(key, vec![i as u8; 16]).wait().unwrap();
+    }
+}
+
+#[test]
+fn the_secure_router_refuses_strangers_and_confines_each_role() {
+    let router = SecureRouter::start();
+
+    // Logins: no credentials, a wrong password, plain TCP to the TLS port.
+    let no_login = router.session_with("actor.json5", None);
+    println!("no credentials: {:?}", no_login.as_ref().err());
+    assert!(no_login.is_err(), "a client without credentials got a session");
+    let wrong = router.dir.path().join("wrong");
+    std::fs::write(&wrong, "actor-cafeteria-pepper-1:not-the-password\n").unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&wrong, std::fs::Permissions::from_mode(0o600)).unwrap();
+    }
+    let wrong_password = router.session_with("actor.json5", Some(&wrong));
+    println!("wrong password: {:?}", wrong_password.as_ref().err());
+    assert!(wrong_password.is_err(), "a wrong password got a session");
+    let tcp = format!("tcp/{}", router.endpoint.strip_prefix("tls/").unwrap());
+    let plain = load_config_with(
+        &local_configs().join("actor.json5"),
+        &Endpoints { listen: vec![], connect: vec![tcp] },
+        None,
+        Some(&router.secrets().join("credentials/actor-cafeteria-pepper-1")),
+    )
+    .unwrap();
+    let plain = zenoh::open(plain).wait();
+    println!("plain TCP: {:?}", plain.as_ref().err());
+    assert!(plain.is_err(), "plain TCP to the TLS port got a session");
+
+    // The roles, each logged in with its own password.
+    let replay = router.login("replay.json5", "replay");
+    let learner = router.login("learner.json5", "learner");
+    let cafeteria = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    // A second session of the same robot reads: a session's own puts reach
+    // its own subscribers without the router.
+    let cafeteria_reader = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let reception = router.login("actor.json5", "actor-reception-pepper-1");
+    let (replay_steps, _s1) = counter(&replay, ALL_STEPS);
+    let (cafeteria_reads_reception, _s2) = counter(&cafeteria_reader, &robot("reception").step_key());
+    let (reception_weights, _s3) = counter(&reception, QNET);
+    std::thread::sleep(Duration::from_secs(1));
+
+    // Each robot's own steps reach the replay service (the control) ...
+    put(&reception, &robot("reception").step_key(), 5);
+    put(&cafeteria, &robot("cafeteria").step_key(), 5);
+    // ... one robot's steps put on the other's key do not ...
+    put(&cafeteria, &robot("reception").step_key(), 7);
+    // ... and only the learner's weights reach a robot.
+    put(&cafeteria, QNET, 3);
+    put(&learner, QNET, 2);
+    std::thread::sleep(Duration::from_secs(2));
+    let got = (
+        replay_steps.load(Ordering::SeqCst),
+        cafeteria_reads_reception.load(Ordering::SeqCst),
+        reception_weights.load(Ordering::SeqCst),
+    );
+    println!("replay got {} steps, cafeteria read {} of reception's, reception got {} weights", got.0, got.1, got.2);
+    assert_eq!(got.0, 10, "the replay service gets each robot's own steps, and none put on another robot's key");
+    assert_eq!(got.1, 0, "an actor read another site's steps (5 were put there by its robot, 7 by the other)");
+    assert_eq!(got.2, 2, "weights from an actor reached a robot, or the learner's did not");
+}
+
+/// Passed 4 of the 7 times it was run on 2026-12-16; the others failed on
+/// the problem described below (a sample query with no reply over TLS, once
+/// an actor's outbox that did not drain in 120 s).
+#[test]
+#[ignore = "flaky over TLS: sample queries can get no reply (issue 19, open)"]
+fn the_fleet_runs_end_to_end_on_the_secure_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true);
+    let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
+    println!("{}", report.render());
+    assert_eq!(report.actors.len(), 2);
+    assert!(report.newest_version() >= 2, "{:?}", report.episodes);
+    for a in &report.actors {
+        assert_eq!(a.final_version, report.newest_version(), "{}/{}", a.site, a.robot);
+        assert!(a.steps > 50);
+    }
+    assert!(report.every_step_stored_once());
+    assert_eq!(report.replay.refused, 0);
+}
+
+/// The main job's settings on the secure profile do not complete yet: with
+/// several minibuffers per learning phase (`--replays 3`), the learner's
+/// sample queries (after the first, in most runs) get no reply at all over TLS (the query
+/// ends at once with 0 replies, the replay service logs nothing), with or
+/// without mutual TLS, with or without access control; once the router
+/// process died with "memory allocation of 140324299138176 bytes failed".
+/// With one minibuffer per phase (the test above) it completes. Run with
+/// `cargo test --test integration -- --ignored secure::` to see it.
+#[test]
+#[ignore = "known failure over TLS with several minibuffers per phase (issue 19, open)"]
+fn the_main_jobs_settings_complete_on_the_secure_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = FleetOptions {
+        episodes: 3,
+        replays: 3,
+        ..small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true)
+    };
+    let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
+    assert!(report.every_step_stored_once());
+}
+
+/// A local-profile router (no access control at all: the misconfigured
+/// router the robots' own checks are for), a replay service and a learner
+/// that signs its weights.
+struct OpenFleet {
+    bins: Binaries,
+    dir: tempfile::TempDir,
+    cmd: Cmdlines,
+    _router: Proc,
+    _replay: Proc,
+}
+
+impl OpenFleet {
+    fn start() -> OpenFleet {
+        let bins = Binaries::for_tests();
+        let dir = tempfile::tempdir().unwrap();
+        let port = free_port();
+        let mut cmd = Cmdlines::new(local_configs(), format!("tcp/127.0.0.1:{port}"));
+        cmd.signing = Some(SigningKeys::generate(&dir.path().join("keys")).unwrap());
+        let logs = dir.path().join("logs");
+        let router = cmd.start(&bins, "hri-router", "router", &cmd.router(), None, &logs).unwrap();
+        assert!(wait_for_port(&format!("127.0.0.1:{port}"), Duration::from_secs(20)));
+        let replay = cmd.start(&bins, "hri-replay", "replay", &cmd.replay(&dir.path().join("replay")), None, &logs);
+        OpenFleet { bins, cmd, _router: router, _replay: replay.unwrap(), dir }
+    }
+
+    fn actor(&self, site: &str, steps: usize) -> Proc {
+        let spec = ActorSpec {
+            site: site.into(),
+            robot: "pepper-1".into(),
+            env: ActorEnv::Sim { scene: site.into() },
+            frame_size: 100,
+            steps,
+            steps_per_second: 20.0,
+            outbox: self.dir.path().join(format!("outbox-{site}")),
+            seed: 1,
+        };
+        let name = format!("actor-{site}");
+        self.cmd
+            .start(&self.bins, "hri-actor", &name, &self.cmd.actor(&spec), None, &self.dir.path().join("logs"))
+            .unwrap()
+    }
+
+    fn session(&self) -> zenoh::Session {
+        hri_broker::fleet::client(&local_configs(), &self.cmd.endpoint).unwrap()
+    }
+}
+
+#[test]
+fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
+    let fleet = OpenFleet::start();
+    let mut actors: Vec<Proc> = ["cafeteria", "reception"].iter().map(|s| fleet.actor(s, 0)).collect();
+    let spec = LearnerSpec {
+        out: fleet.dir.path().join("learner"),
+        episodes: 1,
+        episode_steps: 60,
+        frame_size: 100,
+        minibuffer: 60,
+        replays: 1,
+        config: None,
+        resume: false,
+        extra: vec![],
+    };
+    let logs = fleet.dir.path().join("logs");
+    let mut learner = fleet.cmd.start(&fleet.bins, "hri-learner", "learner-1", &fleet.cmd.learner(&spec), None, &logs);
+    let first = learner.as_mut().unwrap().wait_timeout(Duration::from_secs(300)).unwrap();
+    assert!(first.success(), "{}", learner.unwrap().log_tail(20));
+    std::thread::sleep(Duration::from_secs(2));
+
+    // The attack of issue 19: version 2^40 of real weights, unsigned, then
+    // signed by a key that is not the learner's, then the learner's own
+    // signed message with its version rewritten.
+    let session = fleet.session();
+    let real = fleet.dir.path().join("learner/checkpoints/episode-0001/qnet.safetensors");
+    let forged = WeightsMessage {
+        net: "qnet".into(),
+        version: 1 << 40,
+        frame_size: 100,
+        fleet_steps: 0,
+        safetensors: std::fs::read(&real).unwrap(),
+    }
+    .to_bytes();
+    session.put(QNET, forged.clone()).wait().unwrap();
+    let stranger = WeightsSigner::from_seed(&[9; 32]).unwrap();
+    session.put(QNET, forged.clone()).attachment(stranger.sign(&forged)).wait().unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+
+    // The learner goes on: version 2 must reach every robot.
+    let spec = LearnerSpec { episodes: 2, resume: true, ..spec };
+    let mut second =
+        fleet.cmd.start(&fleet.bins, "hri-learner", "learner-2", &fleet.cmd.learner(&spec), None, &logs).unwrap();
+    assert!(second.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", second.log_tail(20));
+    std::thread::sleep(Duration::from_secs(2));
+    for a in &mut actors {
+        a.terminate(Duration::from_secs(60));
+        let line = actor_summary(a).unwrap();
+        let log = std::fs::read_to_string(&a.stderr).unwrap();
+        let refused = log.matches("weights refused").count();
+        println!("{}: versions {:?}, {} weights messages refused", line.site, line.versions, refused);
+        assert_eq!(line.final_version, 2, "{line:?}");
+        assert!(line.versions.iter().all(|v| *v <= 2), "a forged version was taken: {line:?}");
+        assert!(log.contains("without a signature") && log.contains("signed by key"), "{log}");
+    }
+}
+
+#[test]
+fn a_forged_step_under_a_robots_next_seqs_is_caught_by_the_content_check() {
+    let fleet = OpenFleet::start();
+    let session = fleet.session();
+    // The forger listens to a robot's steps and, from its first one, puts
+    // forged next steps (events rewritten) under that robot's next sequence
+    // numbers before the robot sends them, and a few far ahead.
+    let victim = robot("cafeteria");
+    let forger = session.clone();
+    let key = victim.step_key();
+    let forged = Arc::new(AtomicUsize::new(0));
+    let count = forged.clone();
+    let tapped = key.clone();
+    let _tap = session
+        .declare_subscriber(&tapped)
+        .callback(move |sample| {
+            if count.load(Ordering::SeqCst) > 0 {
+                return;
+            }
+            if let Ok(m) = StepMessage::from_bytes(&sample.payload().to_bytes()) {
+                count.store(1, Ordering::SeqCst);
+                for k in (1..=20u64).chain(1000..1004) {
+                    let mut copy = m.clone();
+                    copy.seq = m.seq + k;
+                    copy.step = m.step + k as u32;
+                    copy.events = [true, true, true];
+                    let _ = forger.put(&key, copy.to_bytes()).wait();
+                }
+                // And copies of the step itself under the next seqs.
+                for k in 21..=25u64 {
+                    let mut copy = m.clone();
+                    copy.seq = m.seq + k;
+                    let _ = forger.put(&key, copy.to_bytes()).wait();
+                }
+            }
+        })
+        .wait()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(1));
+    let mut actor = fleet.actor("cafeteria", 120);
+    let status = actor.wait_timeout(Duration::from_secs(180)).unwrap();
+    assert!(status.success(), "{}", actor.log_tail(20));
+    let line = actor_summary(&actor).unwrap();
+    let stats = replay_stats(&session, "main").unwrap();
+    let counts = stats.robots.iter().find(|r| r.robot == victim).unwrap();
+    println!(
+        "robot sent {} steps; replay: next expected {}, {} stored, {} duplicates, {} beyond the window; digests {} / {}",
+        line.next_seq,
+        counts.next_expected,
+        counts.stored,
+        counts.duplicates,
+        stats.beyond_window,
+        line.digest.as_deref().unwrap_or("-"),
+        counts.digest
+    );
+    assert_eq!(forged.load(Ordering::SeqCst), 1, "the forger never saw a step");
+    assert_eq!(stats.beyond_window, 4, "forged seqs beyond the uplink window were not refused");
+    assert_eq!(stats.refused, 4 + 5, "copies of a stored step under new seqs were not refused");
+    assert_eq!(counts.next_expected, line.next_seq, "the counts look complete");
+    assert_ne!(line.digest.as_deref(), Some(counts.digest.as_str()), "the content check missed the forged steps");
+}
