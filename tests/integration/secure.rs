@@ -155,11 +155,7 @@ fn the_secure_router_refuses_strangers_and_confines_each_role() {
     assert_eq!(got.2, 2, "weights from an actor reached a robot, or the learner's did not");
 }
 
-/// Passed 4 of the 7 times it was run on 2026-12-16; the others failed on
-/// the problem described below (a sample query with no reply over TLS, once
-/// an actor's outbox that did not drain in 120 s).
 #[test]
-#[ignore = "flaky over TLS: sample queries can get no reply (issue 19, open)"]
 fn the_fleet_runs_end_to_end_on_the_secure_profile() {
     let dir = tempfile::tempdir().unwrap();
     let options = small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true);
@@ -175,16 +171,11 @@ fn the_fleet_runs_end_to_end_on_the_secure_profile() {
     assert_eq!(report.replay.refused, 0);
 }
 
-/// The main job's settings on the secure profile do not complete yet: with
-/// several minibuffers per learning phase (`--replays 3`), the learner's
-/// sample queries (after the first, in most runs) get no reply at all over TLS (the query
-/// ends at once with 0 replies, the replay service logs nothing), with or
-/// without mutual TLS, with or without access control; once the router
-/// process died with "memory allocation of 140324299138176 bytes failed".
-/// With one minibuffer per phase (the test above) it completes. Run with
-/// `cargo test --test integration -- --ignored secure::` to see it.
+/// The main job's settings: several minibuffers per learning phase. Before
+/// vendor/zenoh-link-tls (eclipse-zenoh/zenoh#2557), over TLS the learner's
+/// sample queries got no reply in every such run, and once the router died
+/// on a 140 TB allocation; with 1 minibuffer per phase 3 of 7 runs failed.
 #[test]
-#[ignore = "known failure over TLS with several minibuffers per phase (issue 19, open)"]
 fn the_main_jobs_settings_complete_on_the_secure_profile() {
     let dir = tempfile::tempdir().unwrap();
     let options = FleetOptions {
