@@ -1,6 +1,7 @@
 //! The streams' heads file (`heads.json` beside the log's segments): where
 //! every outbox stands (position, content chain, steps ahead, counts),
-//! written after each log sync through a synced temporary file and a rename.
+//! written before the log deletes a segment, at start and at stop, through a
+//! synced temporary file and a rename.
 //!
 //! The log alone cannot say this once its oldest segments are compacted away
 //! (FIFO): rebuilt from what is left, a stream would seem to start at its

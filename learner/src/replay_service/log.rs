@@ -127,6 +127,11 @@ impl StepLog {
         }
     }
 
+    /// Whether [`StepLog::compact`] with `keep` would delete a segment.
+    pub fn would_compact(&self, keep: u64) -> bool {
+        self.segments.len() >= 2 && self.segments.iter().skip(1).map(|s| s.records).sum::<u64>() >= keep
+    }
+
     /// Records in the log now.
     pub fn records(&self) -> u64 {
         self.segments.iter().map(|s| s.records).sum()

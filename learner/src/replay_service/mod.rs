@@ -4,7 +4,7 @@
 //!
 //! - [`store`]: de-duplication, successor links, FIFO memory, ack state;
 //! - [`log`]: the append-only log that makes an acknowledgement a promise;
-//! - [`heads`]: where every stream stands, saved with each sync;
+//! - [`heads`]: where every stream stands, saved before the log drops a segment;
 //! - [`service`]: the Zenoh side.
 
 pub mod heads;

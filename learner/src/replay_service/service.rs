@@ -133,10 +133,13 @@ pub async fn run_replay(
                             continue;
                         }
                         s.log.sync()?;
-                        // Where every stream stands, before any segment goes.
-                        heads::save(&config.dir, s.store.heads())?;
                         // The log keeps what memory holds (FIFO): older segments go.
                         let keep = s.store.in_memory();
+                        // Before a segment goes, where every stream stands: until
+                        // then the log alone rebuilds it (not every 20 ms: two fsyncs).
+                        if s.log.would_compact(keep) {
+                            heads::save(&config.dir, s.store.heads())?;
+                        }
                         s.log.compact(keep)?;
                         let to_ack = std::mem::take(&mut s.to_ack);
                         to_ack.into_iter().map(|(robot, outbox)| (robot.ack_key(), s.store.ack(&robot, outbox))).collect::<Vec<_>>()

@@ -12,8 +12,8 @@
 //! step) already stored: a resend keeps its sequence number. Each stream keeps the content chain
 //! ([`StepChain`]) over its contiguous prefix, from the bytes that arrived,
 //! so a forged or replaced step shows as a chain that differs from the
-//! robot's. The streams' positions and chains ([`StreamHead`]) are saved with
-//! each log sync, so a restart whose log has been compacted (FIFO) still
+//! robot's. The streams' positions and chains ([`StreamHead`]) are saved
+//! before the log drops a segment, so a restart whose log has been compacted (FIFO) still
 //! knows where every outbox stands.
 
 use crate::replay_memory::{InMemoryReplay, ReplayMemory, StepKey, Transition};
@@ -41,7 +41,7 @@ pub enum Accepted {
     Conflict,
 }
 
-/// Where one stream stands: saved with each log sync, read on restart.
+/// Where one stream stands: saved before the log drops a segment, read on restart.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StreamHead {
     pub robot: RobotId,
