@@ -81,13 +81,22 @@ pub fn run_policy(
     let mut obs = match env.reset() {
         Ok(o) => o,
         Err(EnvError::Exhausted) => return Ok(RecordSummary { exhausted: true, ..summary }),
+        Err(EnvError::Stopped) => return Ok(RecordSummary { stopped: true, ..summary }),
         Err(e) => return Err(e.into()),
     };
     let (mut episode, mut index) = (0u32, 0u32);
     summary.episodes = 1;
     while summary.steps < steps {
         let choice = policy.choose(&obs.state)?;
-        let out = env.step(choice.action)?;
+        env.choose(&choice);
+        let out = match env.step(choice.action) {
+            Ok(out) => out,
+            Err(EnvError::Stopped) => {
+                summary.stopped = true;
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        };
         let last = summary.steps + 1 == steps;
         let terminal = out.terminal || last;
         let handed = sink(
@@ -136,6 +145,10 @@ pub fn run_policy(
                 }
                 Err(EnvError::Exhausted) => {
                     summary.exhausted = true;
+                    break;
+                }
+                Err(EnvError::Stopped) => {
+                    summary.stopped = true;
                     break;
                 }
                 Err(e) => return Err(e.into()),

@@ -180,6 +180,9 @@ pub enum ActorEnv {
     Sim { scene: String },
     /// A recorded dataset played back, again and again.
     Playback { from: PathBuf },
+    /// A robot's driver over the robot protocol (docs/robot-protocol.md),
+    /// with episodes of `episode_steps` and commands sent again after `timeout_s`.
+    Robot { episode_steps: usize, timeout_s: f64 },
 }
 
 /// One actor process's settings.
@@ -343,6 +346,14 @@ impl Cmdlines {
                 "--from".into(),
                 from.display().to_string(),
                 "--looping".into(),
+            ]),
+            ActorEnv::Robot { episode_steps, timeout_s } => a.extend([
+                "--env".into(),
+                "robot".into(),
+                "--episode-steps".into(),
+                episode_steps.to_string(),
+                "--robot-timeout-s".into(),
+                timeout_s.to_string(),
             ]),
         }
         for (flag, value) in [

@@ -4,4 +4,5 @@ mod fleet;
 mod learning;
 mod netns;
 mod resume;
+mod robot;
 mod secure;

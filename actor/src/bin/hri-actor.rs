@@ -4,6 +4,8 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use hri_actor::contact_sheet::{contact_sheet_scaled, step_caption};
 use hri_actor::env::playback::DatasetPlayback;
+use hri_actor::env::robot::detector::{DriverDetections, EventDetector, OpenCvDetector};
+use hri_actor::env::robot::{RobotEnvironment, RobotSettings};
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::env::Environment;
 use hri_actor::fleet::follower::{WeightsTrust, MAX_VERSION_JUMP};
@@ -21,7 +23,12 @@ use hri_common::fleet::{RobotId, WeightsKey};
 use hri_common::model::PAPER_FRAME_SIZE;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
+
+/// Steps per episode of a robot, unless --episode-steps says otherwise.
+const ROBOT_EPISODE_STEPS: usize = 100;
 
 #[derive(Parser)]
 #[command(name = "hri-actor", version, about = "Robot-side commands of the HRI fleet")]
@@ -38,6 +45,18 @@ enum EnvKind {
     Toy,
     /// A recorded dataset played back (needs --from).
     Playback,
+    /// A real robot (or the fake one of robot/python) over the robot
+    /// protocol, docs/robot-protocol.md: `hri-actor run` only.
+    Robot,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum DetectorKind {
+    /// The events of the driver's replies (robot/python runs the paper's OpenCV detector).
+    Driver,
+    /// The actor's own: the paper's OpenCV detector run here on the frames
+    /// received (a child process of --detector-python; robot/python installed).
+    Opencv,
 }
 
 #[derive(Args)]
@@ -63,6 +82,16 @@ struct EnvArgs {
     /// Seeds the environment and the policy.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Robot: seconds a command may take, action and capture included,
+    /// before it is sent again.
+    #[arg(long, default_value_t = 15.0)]
+    robot_timeout_s: f64,
+    /// Robot: where eye contact and smile come from.
+    #[arg(long, value_enum, default_value = "driver")]
+    detector: DetectorKind,
+    /// Robot, --detector opencv: a Python with the hri-robot package installed.
+    #[arg(long, default_value = "python3")]
+    detector_python: PathBuf,
 }
 
 #[derive(Subcommand)]
@@ -227,6 +256,9 @@ fn run(cli: Cli) -> Result<()> {
                     frame_size,
                     episode_steps: None,
                     seed,
+                    robot_timeout_s: 15.0,
+                    detector: DetectorKind::Driver,
+                    detector_python: "python3".into(),
                 };
                 record_command(&dir, steps, &env, None, 0.0)?;
             }
@@ -266,12 +298,17 @@ fn run(cli: Cli) -> Result<()> {
             let key = weights_key
                 .map(|p| WeightsKey::load(&p).with_context(|| format!("--weights-key {}", p.display())))
                 .transpose()?;
-            let (environment, description) = environment(&env)?;
+            // A robot's environment needs the session; the others are made (and checked) first.
+            let local = if env.env == EnvKind::Robot { None } else { Some(environment(&env)?) };
             if !steps_per_second.is_finite() || steps_per_second < 0.0 {
                 bail!("--steps-per-second must be >= 0, got {steps_per_second}");
             }
-            let run = ActorRun {
-                robot,
+            if env.env == EnvKind::Robot {
+                robot_settings(&env, &robot)?;
+            }
+            let stop = Arc::new(AtomicBool::new(false));
+            let run = |environment| ActorRun {
+                robot: robot.clone(),
                 env: environment,
                 steps,
                 outbox_dir: outbox,
@@ -285,10 +322,20 @@ fn run(cli: Cli) -> Result<()> {
             };
             let runtime = tokio::runtime::Runtime::new()?;
             let summary = runtime.block_on(async {
-                let shutdown = wait_for_shutdown();
+                let flag = stop.clone();
+                let shutdown = async move {
+                    wait_for_shutdown().await;
+                    // A robot's command being sent again gives up too.
+                    flag.store(true, Ordering::SeqCst);
+                };
                 let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect }).await?;
+                let (environment, description) = match local {
+                    Some(made) => made,
+                    None => robot_environment(&env, &robot, session.clone(), stop.clone())?,
+                };
                 tracing::info!(env = %description, "actor starting");
-                let summary = run_actor(session.clone(), run, shutdown).await.map_err(anyhow::Error::msg)?;
+                let summary =
+                    run_actor(session.clone(), run(environment), shutdown).await.map_err(anyhow::Error::msg)?;
                 let _ = session.close().await;
                 anyhow::Ok(summary)
             })?;
@@ -361,9 +408,44 @@ fn environment(args: &EnvArgs) -> Result<(Box<dyn Environment + Send>, String)> 
                 if args.looping { DatasetPlayback::new(reader).looping() } else { DatasetPlayback::new(reader) };
             (Box::new(playback), format!("playback of {}", dir.display()))
         }
+        (EnvKind::Robot, None) => bail!("--env robot acts in the fleet: use `hri-actor run --env robot`"),
         (_, Some(_)) => bail!("--from is only for --env playback"),
         (EnvKind::Playback, None) => bail!("--env playback needs --from DATASET"),
     })
+}
+
+/// The robot's settings from the arguments, checked.
+fn robot_settings(args: &EnvArgs, robot: &RobotId) -> Result<RobotSettings> {
+    hri_common::model::TrunkDims::new(args.frame_size)?;
+    if !(args.robot_timeout_s.is_finite() && args.robot_timeout_s > 0.0) {
+        bail!("--robot-timeout-s must be > 0, got {}", args.robot_timeout_s);
+    }
+    let episode_steps = args.episode_steps.unwrap_or(ROBOT_EPISODE_STEPS);
+    if episode_steps == 0 {
+        bail!("--episode-steps must be at least 1");
+    }
+    Ok(RobotSettings {
+        robot: robot.clone(),
+        frame_size: args.frame_size,
+        episode_steps,
+        timeout: Duration::from_secs_f64(args.robot_timeout_s),
+        max_backoff: Duration::from_secs(2),
+    })
+}
+
+fn robot_environment(
+    args: &EnvArgs,
+    robot: &RobotId,
+    session: zenoh::Session,
+    stop: Arc<AtomicBool>,
+) -> Result<(Box<dyn Environment + Send>, String)> {
+    let settings = robot_settings(args, robot)?;
+    let detector: Box<dyn EventDetector> = match args.detector {
+        DetectorKind::Driver => Box::new(DriverDetections),
+        DetectorKind::Opencv => Box::new(OpenCvDetector::start(&args.detector_python)?),
+    };
+    let description = format!("robot {robot} over {}", robot.io_act_key());
+    Ok((Box::new(RobotEnvironment::new(session, settings, detector, stop)), description))
 }
 
 fn record_command(out: &Path, steps: usize, env_args: &EnvArgs, qnet: Option<PathBuf>, epsilon: f64) -> Result<()> {

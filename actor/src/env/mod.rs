@@ -9,8 +9,11 @@
 //! produced twice.
 
 pub mod playback;
+pub mod robot;
 pub mod toy;
 
+use crate::policy::Choice;
+use hri_common::fleet::RobotIoCounts;
 use hri_common::{Action, Events, State};
 
 /// What an environment shows the actor at step t.
@@ -45,6 +48,10 @@ pub enum EnvError {
     /// Playback has no more recorded steps.
     #[error("the recording has no more steps")]
     Exhausted,
+    /// The actor was asked to stop while the environment waited (a robot
+    /// that does not answer): not a failure.
+    #[error("stopped")]
+    Stopped,
 }
 
 /// An environment the actor can act in.
@@ -57,4 +64,13 @@ pub trait Environment {
 
     /// Executes `action` in the current state (the last one observed).
     fn step(&mut self, action: Action) -> Result<Outcome, EnvError>;
+
+    /// Told the policy's choice just before `step` (a robot passes its
+    /// weights version on to its driver); most environments ignore it.
+    fn choose(&mut self, _choice: &Choice) {}
+
+    /// A real robot's reply counts (`--env robot`); None for the others.
+    fn robot_io(&self) -> Option<RobotIoCounts> {
+        None
+    }
 }

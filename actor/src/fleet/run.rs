@@ -235,9 +235,9 @@ async fn act(
         let result = run_policy(env.as_mut(), &mut policy, limit, &mut sink);
         let elapsed = started.elapsed().as_secs_f64();
         let version = policy.version();
-        (result, policy.versions, version, elapsed)
+        (result, policy.versions, version, elapsed, env.robot_io())
     });
-    let (result, versions, final_version, elapsed) = acting.await.map_err(|e| e.to_string())?;
+    let (result, versions, final_version, elapsed, robot_io) = acting.await.map_err(|e| e.to_string())?;
     let summary = result.map_err(|e| e.to_string())?;
     if summary.stopped {
         info!(steps = summary.steps, "stopped by a signal");
@@ -265,6 +265,7 @@ async fn act(
         steps: summary.steps,
         episodes: summary.episodes,
         actions: summary.actions,
+        events: summary.events,
         versions,
         final_version,
         steps_per_second: if elapsed > 0.0 { summary.steps as f64 / elapsed } else { 0.0 },
@@ -275,5 +276,6 @@ async fn act(
         next_seq: o.next_seq(),
         digest: o.chain().map(|c| c.hex()),
         refused: refused.load(Ordering::Relaxed),
+        robot_io,
     })
 }

@@ -9,6 +9,7 @@
 //! | --- | --- | --- | --- |
 //! | `hri/v1/site/{site}/robot/{robot}/step` | actor | replay service | one interaction step ([`super::StepMessage`]) |
 //! | `hri/v1/site/{site}/robot/{robot}/ack` | replay service | that actor | steps stored durably, up to a sequence number |
+//! | `hri/v1/site/{site}/robot/{robot}/io/act` | (queryable) the robot's driver | that robot's actor | one command, answered with the step's frames (docs/robot-protocol.md) |
 //! | `hri/v1/replay/{shard}/sample` | (queryable) | learner | a minibuffer of linked transitions |
 //! | `hri/v1/replay/{shard}/stats` | (queryable) | anyone | counts per site and robot, capacity, evictions |
 //! | `hri/v1/model/qnet` | learner | actors | new Qnet weights, monotonic version |
@@ -72,6 +73,17 @@ impl RobotId {
         format!("{ROOT}/site/{}/robot/{}/ack", self.site, self.robot)
     }
 
+    /// The robot driver's queryable: the actor asks it to act (or only to
+    /// look) and it answers with the step's frames (docs/robot-protocol.md).
+    pub fn io_act_key(&self) -> String {
+        format!("{ROOT}/site/{}/robot/{}/io/act", self.site, self.robot)
+    }
+
+    /// Everything of this robot's driver protocol (access control).
+    pub fn io_keys(&self) -> String {
+        format!("{ROOT}/site/{}/robot/{}/io/**", self.site, self.robot)
+    }
+
     /// The robot a step key names, or None for any other key.
     pub fn from_step_key(key: &str) -> Option<RobotId> {
         let rest = key.strip_prefix(ROOT)?.strip_prefix("/site/")?;
@@ -116,6 +128,10 @@ mod tests {
         assert_eq!(RobotId::from_step_key("hri/v1/site/a/robot/b/ack"), None);
         assert_eq!(RobotId::from_step_key("hri/v2/site/a/robot/b/step"), None);
         assert!(ALL_STEPS.starts_with(ROOT) && r.ack_key().ends_with("/ack"));
+        assert_eq!(r.io_act_key(), "hri/v1/site/cafeteria/robot/pepper-1/io/act");
+        // The driver's key is no step key: the replay service never takes frames from it.
+        assert_eq!(RobotId::from_step_key(&r.io_act_key()), None);
+        assert!(r.io_act_key().starts_with(r.io_keys().trim_end_matches("**")));
     }
 
     #[test]

@@ -18,5 +18,5 @@ pub use messages::{
     TransitionMessage, WeightsMessage, UPLINK_WINDOW,
 };
 pub use signing::{SignatureError, WeightsKey, WeightsSigner};
-pub use summary::{ActorSummary, SUMMARY_MARKER};
+pub use summary::{ActorSummary, RobotIoCounts, SUMMARY_MARKER};
 pub use wire::WireError;

@@ -14,6 +14,10 @@ pub struct ActorSummary {
     pub steps: usize,
     pub episodes: usize,
     pub actions: [usize; NUM_ACTIONS],
+    /// How often each event followed a step: handshake, eye contact, smile.
+    /// Absent in a summary of an older build: 0.
+    #[serde(default)]
+    pub events: [usize; 3],
     /// Weights versions acted with, in the order they came.
     pub versions: Vec<u64>,
     pub final_version: u64,
@@ -34,6 +38,29 @@ pub struct ActorSummary {
     /// acknowledgements. Absent in a summary of an older build: 0.
     #[serde(default)]
     pub refused: u64,
+    /// A real robot's side of the step (`--env robot`): its replies taken,
+    /// refused, its error replies and the commands it left unanswered. None
+    /// for the other environments.
+    #[serde(default)]
+    pub robot_io: Option<RobotIoCounts>,
+}
+
+/// What an actor made of its robot's replies (docs/robot-protocol.md).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RobotIoCounts {
+    /// Commands sent, retries included.
+    pub commands: u64,
+    /// Replies taken: one per step and one per episode start.
+    pub taken: u64,
+    /// Replies refused (bad header, wrong step id, wrong sizes or count,
+    /// truncated frames, NaN depth, ...): each one's command was sent again.
+    pub refused: u64,
+    /// Error replies of the driver (it could not act or capture).
+    pub errors: u64,
+    /// Commands left without an answer in time (a robot down or restarting).
+    pub unanswered: u64,
+    /// Replies beyond the first to one command (two drivers on one key).
+    pub extra: u64,
 }
 
 impl ActorSummary {
