@@ -14,7 +14,7 @@
 //!
 //! | role (user) | may |
 //! | --- | --- |
-//! | `actor-{site}-{robot}` | put its own step key; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token |
+//! | `actor-{site}-{robot}` | put its own step key; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token; ask and answer its own `io/act` (the actor and its robot's driver, docs/robot-protocol.md) |
 //! | `replay` | read every step; put acks; answer `replay/*/sample` and `replay/*/stats` |
 //! | `learner` | put `model/qnet`, `model/pnet`, `learner/episode`; answer `model/qnet/latest`; ask the replay |
 //! | `monitor` | ask `replay/*/stats`; read `learner/episode` and liveliness |
@@ -87,11 +87,29 @@ impl Acl {
             self.rules.push(rule(&format!("{user}-in-ack"), "ingress", &["declare_subscriber"], &[&own_ack]));
             self.rules.push(rule(&format!("{user}-in-alive"), "ingress", &["liveliness_token"], &[&own_alive]));
             self.rules.push(rule(&format!("{user}-out-ack"), "egress", &["put"], &[&own_ack]));
+            // The robot protocol (docs/robot-protocol.md): the robot's driver
+            // logs in as its robot, so the actor may ask and the driver
+            // answer on this robot's own key, and no one else on it.
+            let own_io = robot.io_act_key();
+            self.rules.push(rule(
+                &format!("{user}-in-io"),
+                "ingress",
+                &["query", "declare_queryable", "reply"],
+                &[&own_io],
+            ));
+            self.rules.push(rule(
+                &format!("{user}-out-io"),
+                "egress",
+                &["query", "declare_queryable", "reply"],
+                &[&own_io],
+            ));
             let rules = vec![
                 json!(format!("{user}-in")),
                 json!(format!("{user}-in-ack")),
                 json!(format!("{user}-in-alive")),
                 json!(format!("{user}-out-ack")),
+                json!(format!("{user}-in-io")),
+                json!(format!("{user}-out-io")),
                 json!("actors-in"),
                 json!("actors-in-query"),
                 json!("actors-out"),

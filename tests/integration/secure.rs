@@ -317,6 +317,60 @@ fn python_with_zenoh() -> Option<PathBuf> {
     std::env::var_os("HRI_ZENOH_PYTHON").map(PathBuf::from)
 }
 
+/// How many replies a query on `key` gets in `timeout`.
+fn replies(session: &zenoh::Session, key: &str, timeout: Duration) -> usize {
+    let got = session.get(key).timeout(timeout).wait().unwrap();
+    std::iter::from_fn(|| got.recv().ok()).filter(|r| r.result().is_ok()).count()
+}
+
+/// A queryable on `key` answering every query, counting them.
+fn answering(session: &zenoh::Session, key: &str) -> (Arc<AtomicUsize>, zenoh::query::Queryable<()>) {
+    let n = Arc::new(AtomicUsize::new(0));
+    let seen = n.clone();
+    let reply_key = key.to_string();
+    let q = session
+        .declare_queryable(key)
+        .callback(move |q| {
+            seen.fetch_add(1, Ordering::SeqCst);
+            let _ = q.reply(reply_key.as_str(), b"HRIF".to_vec()).wait();
+        })
+        .wait()
+        .unwrap();
+    (n, q)
+}
+
+/// Issue 20 on the secure profile: a robot's driver logs in with its
+/// robot's credentials (docs/robot-protocol.md, "Security"); its actor
+/// reaches it on the robot's own `io/act`, and another robot can neither
+/// ask it nor answer in its place.
+#[test]
+fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
+    let router = SecureRouter::start();
+    let (cafeteria, reception) = (robot("cafeteria"), robot("reception"));
+    let driver = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let actor = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let other = router.login("actor.json5", "actor-reception-pepper-1");
+    // Another robot's impostor driver on the cafeteria's key, in a session
+    // of its own (a session answers its own queries without the router).
+    let impostor = router.login("actor.json5", "actor-reception-pepper-1");
+    let (asked, _q) = answering(&driver, &cafeteria.io_act_key());
+    let (impostor_asked, _q2) = answering(&impostor, &cafeteria.io_act_key());
+    std::thread::sleep(Duration::from_millis(500));
+    let t = Duration::from_secs(2);
+    let own = replies(&actor, &cafeteria.io_act_key(), t);
+    let from_other = replies(&other, &cafeteria.io_act_key(), t);
+    let reception_key = replies(&actor, &reception.io_act_key(), t);
+    println!(
+        "the actor got {own} reply on its robot's key; the other robot got {from_other}; the impostor was asked {} times, the driver {}",
+        impostor_asked.load(Ordering::SeqCst),
+        asked.load(Ordering::SeqCst)
+    );
+    assert_eq!(own, 1);
+    assert_eq!(asked.load(Ordering::SeqCst), 1, "only the actor's query reached the driver");
+    assert_eq!((from_other, reception_key), (0, 0));
+    assert_eq!(impostor_asked.load(Ordering::SeqCst), 0);
+}
+
 /// Issue 19's Python foreign client: eclipse-zenoh from PyPI, not our
 /// code, attacks the secure router (tests/python/attack_secure_router.py);
 /// every attack is checked where it would arrive.
