@@ -5,11 +5,13 @@
 //! put returns Ok). Also the robots' own checks, which hold behind a router
 //! without access control: signed weights and the replay's content chain.
 
+use hri_actor::env::robot::protocol::{Command, CommandKind, FrameBundle, PROTOCOL_VERSION};
 use hri_broker::fleet::{
     actor_summary, make_secrets, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, LearnerSpec,
     SigningKeys,
 };
 use hri_broker::processes::{free_port, wait_for_port, Binaries, Proc};
+use hri_broker::session::{CREDENTIALS_ENV, SECRETS_ENV};
 use hri_broker::{load_config_with, Endpoints};
 use hri_common::fleet::keys::{sample_key, ALL_STEPS, LEARNER_EPISODE, QNET, QNET_LATEST};
 use hri_common::fleet::{RobotId, StepMessage, WeightsMessage, WeightsSigner};
@@ -369,6 +371,72 @@ fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
     assert_eq!(asked.load(Ordering::SeqCst), 1, "only the actor's query reached the driver");
     assert_eq!((from_other, reception_key), (0, 0));
     assert_eq!(impostor_asked.load(Ordering::SeqCst), 0);
+}
+
+/// The Python driver (robot/python) on the secure profile: it logs in as
+/// its robot over TLS with the actor's config file and credentials, as
+/// README "Connect a Pepper" says, and answers a real command with a
+/// frame bundle that passes the actor's checks; the other robot's query
+/// gets nothing.
+#[test]
+fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
+    let Some(python) = std::env::var_os("HRI_ROBOT_PYTHON").map(PathBuf::from) else {
+        println!("skipped: HRI_ROBOT_PYTHON is not set (pip install ./robot/python into a venv; .ci/run does)");
+        return;
+    };
+    let router = SecureRouter::start();
+    let user = "actor-cafeteria-pepper-1";
+    let out = router.dir.path().join("driver.out");
+    let child = std::process::Command::new(&python)
+        .args(["-m", "hri_robot.cli", "fake", "--scikit-image", "--site", "cafeteria", "--robot", "pepper-1"])
+        .args(["--zenoh", &secure_configs().join("actor.json5").display().to_string()])
+        .args(["--connect", &router.endpoint])
+        .env(SECRETS_ENV, router.secrets())
+        .env(CREDENTIALS_ENV, router.secrets().join("credentials").join(user))
+        .stdin(std::process::Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(out.with_extension("log")).unwrap())
+        .spawn()
+        .unwrap();
+    let mut driver = KillOnDrop(child);
+    let up = std::time::Instant::now();
+    while !std::fs::read_to_string(&out).unwrap_or_default().contains("HRI-ROBOT-UP") {
+        let log = || std::fs::read_to_string(out.with_extension("log")).unwrap_or_default();
+        assert!(driver.0.try_wait().unwrap().is_none(), "the driver exited: {}", log());
+        assert!(up.elapsed() < Duration::from_secs(60), "the driver did not come up: {}", log());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let cafeteria = robot("cafeteria");
+    let command = Command {
+        v: PROTOCOL_VERSION,
+        step_id: 7,
+        attempt: 1,
+        command: CommandKind::Observe,
+        action: None,
+        frames: 8,
+        episode: 0,
+        index: 0,
+        policy_version: 0,
+        greedy: false,
+    };
+    let ask = |session: &zenoh::Session| {
+        let got = session
+            .get(cafeteria.io_act_key())
+            .payload(command.to_json())
+            .timeout(Duration::from_secs(10))
+            .wait()
+            .unwrap();
+        std::iter::from_fn(|| got.recv().ok())
+            .filter_map(|r| r.result().ok().map(|s| s.payload().to_bytes().to_vec()))
+            .collect::<Vec<_>>()
+    };
+    let other = ask(&router.login("actor.json5", "actor-reception-pepper-1"));
+    let own = ask(&router.login("actor.json5", user));
+    assert_eq!(other.len(), 0, "another robot reached the driver");
+    assert_eq!(own.len(), 1);
+    let bundle = FrameBundle::parse(&own[0], &command).expect("a bundle the actor takes");
+    println!("the driver answered over TLS: gray {:?}, depth {:?}", bundle.header.gray, bundle.header.depth);
+    assert_eq!((bundle.header.gray.width, bundle.header.gray.height), (320, 240));
 }
 
 /// Issue 19's Python foreign client: eclipse-zenoh from PyPI, not our

@@ -12,6 +12,7 @@ acts through it. Stops on ctrl-c or SIGTERM, after the step in hand.
 import argparse
 import json
 import logging
+import os
 import signal
 import sys
 import threading
@@ -19,13 +20,42 @@ import threading
 from .driver import Driver, opencv_events
 
 
+# The secure profile's files, as the fleet's Rust side reads them
+# (broker-config/src/session.rs): paths relative to HRI_ZENOH_SECRETS, the
+# user and password from the file HRI_ZENOH_CREDENTIALS names.
+SECRETS_ENV, CREDENTIALS_ENV = "HRI_ZENOH_SECRETS", "HRI_ZENOH_CREDENTIALS"
+PATH_KEYS = [
+    "transport/link/tls/root_ca_certificate",
+    "transport/link/tls/connect_private_key",
+    "transport/link/tls/connect_certificate",
+]
+
+
 def open_session(connect, config_file=None):
-    """A Zenoh client session: the config file's settings (the secure
-    profile's TLS and password), or a client with multicast scouting off."""
+    """A Zenoh client session: a config file's settings (the secure
+    profile's broker-config/secure/actor.json5, with HRI_ZENOH_SECRETS and
+    HRI_ZENOH_CREDENTIALS as for the actor), or a client with multicast
+    scouting off."""
     import zenoh
 
     zenoh.init_log_from_env_or("error")
     conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
+    if config_file:
+        base = os.environ.get(SECRETS_ENV) or os.path.dirname(os.path.abspath(config_file))
+        for key in PATH_KEYS:
+            try:
+                value = json.loads(conf.get_json(key))
+            except Exception:  # the key is not in this config
+                continue
+            if isinstance(value, str) and not os.path.isabs(value):
+                conf.insert_json5(key, json.dumps(os.path.join(base, value)))
+    credentials = os.environ.get(CREDENTIALS_ENV)
+    if credentials:
+        if os.stat(credentials).st_mode & 0o077:
+            raise ValueError(f"{credentials} can be read by others: chmod 600 it")
+        user, _, password = open(credentials).read().strip().partition(":")
+        conf.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
+        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
     conf.insert_json5("mode", json.dumps("client"))
     conf.insert_json5("scouting/multicast/enabled", "false")
     if connect:
@@ -136,7 +166,11 @@ def main(argv=None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    session = open_session(args.connect, args.zenoh)
+    try:
+        session = open_session(args.connect, args.zenoh)
+    except (ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     try:
         driver.serve(session, args.site, args.robot_id, stop)
     finally:
