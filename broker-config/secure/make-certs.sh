@@ -15,7 +15,8 @@
 #   actor|replay|learner|monitor.pem/.key   client certificates (CN = role)
 #   users.txt                        the router's dictionary, `user:password` per line
 #   credentials/USER                 one `user:password` file per user (HRI_ZENOH_CREDENTIALS):
-#                                    replay, learner, monitor, actor-SITE-ROBOT, site-router-SITE
+#                                    replay, learner, monitor, actor-SITE-ROBOT, robot-SITE-ROBOT
+#                                    (the robot's driver), site-router-SITE
 # Every key and password file is mode 600. A real deployment uses its own CA
 # and hands each machine only its own key, certificate and credentials.
 set -euo pipefail
@@ -76,7 +77,8 @@ for r in "${ROBOTS[@]}"; do
   site="${r%%/*}"
   robot="${r#*/}"
   [[ "$r" == */* && "$site$robot" =~ ^[A-Za-z0-9_-]+$ ]] || { echo "bad robot $r: use SITE/ROBOT" >&2; exit 2; }
-  users+=("actor-$site-$robot")
+  # The robot's actor, and its driver (docs/robot-protocol.md).
+  users+=("actor-$site-$robot" "robot-$site-$robot")
   [[ " ${sites[*]} " == *" $site "* ]] || sites+=("$site")
 done
 # A site's router logs in to the central router as site-router-SITE.

@@ -14,7 +14,8 @@
 //!
 //! | role (user) | may |
 //! | --- | --- |
-//! | `actor-{site}-{robot}` | put its own step key; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token; ask and answer its own `io/act` (the actor and its robot's driver, docs/robot-protocol.md) |
+//! | `actor-{site}-{robot}` | put its own step key; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token; ask its own `io/act` |
+//! | `robot-{site}-{robot}` | the robot's driver (docs/robot-protocol.md): answer its own `io/act`, nothing else |
 //! | `replay` | read every step; put acks; answer `replay/*/sample` and `replay/*/stats` |
 //! | `learner` | put `model/qnet`, `model/pnet`, `learner/episode`; answer `model/qnet/latest`; ask the replay |
 //! | `monitor` | ask `replay/*/stats`; read `learner/episode` and liveliness |
@@ -26,6 +27,12 @@ use serde_json::{json, Value};
 /// The ACL user of a robot's actor.
 pub fn actor_user(robot: &RobotId) -> String {
     format!("actor-{}-{}", robot.site, robot.robot)
+}
+
+/// The ACL user of a robot's driver (docs/robot-protocol.md): it may only
+/// answer its actor on the robot's own `io/act`.
+pub fn driver_user(robot: &RobotId) -> String {
+    format!("robot-{}-{}", robot.site, robot.robot)
 }
 
 /// The users of the roles other than actors.
@@ -87,22 +94,21 @@ impl Acl {
             self.rules.push(rule(&format!("{user}-in-ack"), "ingress", &["declare_subscriber"], &[&own_ack]));
             self.rules.push(rule(&format!("{user}-in-alive"), "ingress", &["liveliness_token"], &[&own_alive]));
             self.rules.push(rule(&format!("{user}-out-ack"), "egress", &["put"], &[&own_ack]));
-            // The robot protocol (docs/robot-protocol.md): the robot's driver
-            // logs in as its robot, so the actor may ask and the driver
-            // answer on this robot's own key, and no one else on it.
+            // The robot protocol (docs/robot-protocol.md): the actor asks on
+            // its robot's own `io/act` and hears the driver's answer there.
             let own_io = robot.io_act_key();
-            self.rules.push(rule(
-                &format!("{user}-in-io"),
-                "ingress",
-                &["query", "declare_queryable", "reply"],
-                &[&own_io],
-            ));
-            self.rules.push(rule(
-                &format!("{user}-out-io"),
-                "egress",
-                &["query", "declare_queryable", "reply"],
-                &[&own_io],
-            ));
+            self.rules.push(rule(&format!("{user}-in-io"), "ingress", &["query"], &[&own_io]));
+            self.rules.push(rule(&format!("{user}-out-io"), "egress", &["declare_queryable", "reply"], &[&own_io]));
+            // The robot's driver logs in as its own user, which may answer
+            // there and do nothing else: no steps, no weights.
+            let driver = driver_user(robot);
+            self.rules.push(rule(&format!("{driver}-in"), "ingress", &["declare_queryable", "reply"], &[&own_io]));
+            self.rules.push(rule(&format!("{driver}-out"), "egress", &["query"], &[&own_io]));
+            self.policy(
+                &driver,
+                json!({ "id": driver, "usernames": [driver] }),
+                vec![json!(format!("{driver}-in")), json!(format!("{driver}-out"))],
+            );
             let rules = vec![
                 json!(format!("{user}-in")),
                 json!(format!("{user}-in-ack")),
@@ -281,6 +287,7 @@ pub fn site_router_access_control(site: &str, robots: &[RobotId]) -> Value {
 pub fn users(robots: &[RobotId]) -> Vec<String> {
     let mut u: Vec<String> = [REPLAY_USER, LEARNER_USER, MONITOR_USER].iter().map(|s| s.to_string()).collect();
     u.extend(robots.iter().map(actor_user));
+    u.extend(robots.iter().map(driver_user));
     u.extend(sites(robots).iter().map(|s| site_router_user(s)));
     u
 }
@@ -300,9 +307,14 @@ mod tests {
             json!(["hri/v1/site/cafeteria/robot/pepper-1/step"]),
             "an actor may put its own step key only"
         );
-        // 3 roles, 2 robots, the router of each of their 2 sites.
-        assert_eq!(acl["policies"].as_array().unwrap().len(), 7);
-        assert_eq!(users(&robots).len(), 7);
+        // 3 roles, 2 robots and their 2 drivers, the router of each of their 2 sites.
+        assert_eq!(acl["policies"].as_array().unwrap().len(), 9);
+        assert_eq!(users(&robots).len(), 9);
+        assert_eq!(
+            keys_of("robot-cafeteria-pepper-1-in"),
+            json!(["hri/v1/site/cafeteria/robot/pepper-1/io/act"]),
+            "a driver may answer on its own robot's io/act only"
+        );
         assert_eq!(
             keys_of("site-router-cafeteria-in"),
             json!(["hri/v1/site/cafeteria/robot/*/step"]),
@@ -311,7 +323,11 @@ mod tests {
         let site = site_router_access_control("cafeteria", &robots);
         let policies: Vec<&str> =
             site["policies"].as_array().unwrap().iter().map(|p| p["id"].as_str().unwrap()).collect();
-        assert_eq!(policies, ["central", "actor-cafeteria-pepper-1"], "the uplink and the site's own robots only");
+        assert_eq!(
+            policies,
+            ["central", "robot-cafeteria-pepper-1", "actor-cafeteria-pepper-1"],
+            "the uplink and the site's own robots only"
+        );
         // Zenoh parses both (ids unique, every policy's rules and subjects exist).
         let mut config = zenoh::Config::default();
         config.insert_json5("access_control", &acl.to_string()).unwrap();

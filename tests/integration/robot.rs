@@ -83,6 +83,10 @@ struct Served {
     command: String,
     policy_version: u64,
     faulty: bool,
+    fault: Option<String>,
+    resent: bool,
+    episode_over: bool,
+    handshake: Option<bool>,
     boot_id: String,
     events: Option<std::collections::BTreeMap<String, bool>>,
 }
@@ -166,9 +170,11 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
     let mut actor = start(bins, "hri-actor", "actor", &cmd.actor(&spec), logs).unwrap();
 
     // Mid-step: the robot has the command and its frames, and never answers.
+    // It is killed after the actor's 5 s timeout, so the actor meets both a
+    // silent robot and a vanished one.
     let stalled = wait_for_text(&mut first, &first_out, "HRI-ROBOT-STALLED", Duration::from_secs(120));
     let stalled_id: u64 = stalled.rsplit('=').next().unwrap().trim().parse().unwrap();
-    std::thread::sleep(Duration::from_millis(500));
+    std::thread::sleep(Duration::from_secs(6));
     first.0.kill().unwrap();
     first.0.wait().unwrap();
     let before_restart = served(&d.join("served.jsonl"));
@@ -200,10 +206,30 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
     assert!(log.iter().any(|s| s.step_id == stalled_id && s.boot_id != before_restart[0].boot_id));
     assert!(io.unanswered >= 1, "{io:?}");
     // Every bad reply refused, nothing else; each one's command sent again and answered.
-    assert!(faulty >= 5, "each fault kind at least once: {faulty}");
+    let kinds: BTreeSet<&str> = log.iter().filter_map(|s| s.fault.as_deref()).collect();
+    assert_eq!(
+        kinds,
+        BTreeSet::from(["nan_depth", "swapped_size", "truncated", "unknown_step", "wrong_count", "wrong_size"])
+    );
     assert_eq!(io.refused, faulty);
+    // A timeout is a silence, not an error of the driver's.
+    assert_eq!(io.errors, 0, "{io:?}");
     assert_eq!(io.taken, acts.len() as u64 + observes as u64);
     assert_eq!(io.extra, 0);
+    // What the robot served is what the actor recorded: one good reply per
+    // step, and the events the robot reported are the events stored.
+    let good: Vec<&Served> = log.iter().filter(|s| s.command == "act" && !s.faulty && !s.resent).collect();
+    assert_eq!(good.len(), acts.len(), "one good reply per step");
+    let count = |f: &dyn Fn(&Served) -> bool| good.iter().filter(|s| f(s)).count();
+    let event = |s: &Served, e: &str| s.events.as_ref().is_some_and(|m| m[e]);
+    let served_events =
+        [count(&|s| s.handshake == Some(true)), count(&|s| event(s, "eye_contact")), count(&|s| event(s, "smile"))];
+    assert_eq!(a.events, served_events);
+    // The recording's episodes (30 steps) end the actor's (40) where the robot says so.
+    let over = count(&|s| s.episode_over);
+    // Each end the robot reported ended one of the actor's episodes.
+    println!("the robot ended {over} episodes; the actor had {}", a.episodes);
+    assert!(over >= STEPS / 30 - 2 && a.episodes >= over, "{over} episode ends, {} episodes", a.episodes);
     // Every step the robot served is stored once, byte for byte.
     assert_eq!(acts.len(), STEPS);
     assert_eq!(a.steps, STEPS);
@@ -223,15 +249,16 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
 /// detector of robot/python, run by the actor on the frames it received)
 /// on real photographs: the fake robot shows scikit-image's `camera()` (a
 /// man looking away) and `astronaut()` (a smiling face looking at the
-/// camera) on alternate steps, and sends its own detections too, which the
-/// actor does not take. The actor finds eye contact and smile on exactly
-/// the astronaut's steps, as many as the driver found.
+/// camera) on alternate steps, and sends no detections (`--detector none`:
+/// an actor that took the driver's would refuse every reply). The actor
+/// finds eye contact and smile on exactly the astronaut's steps.
 #[test]
 fn the_actors_own_detector_finds_eye_contact_and_smile_where_the_photographs_show_them() {
     let Some(bench) = Bench::start() else { return };
     let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
     let (d, port) = (dir.path(), *port);
-    let (mut robot, robot_out) = start_fake_robot(python, d, port, "robot", &["--scikit-image", "--touch", "never"]);
+    let (mut robot, robot_out) =
+        start_fake_robot(python, d, port, "robot", &["--scikit-image", "--touch", "never", "--detector", "none"]);
     wait_for_text(&mut robot, &robot_out, "HRI-ROBOT-UP", Duration::from_secs(60));
     const STEPS: usize = 12;
     let spec = robot_actor(d, STEPS, 100, 30.0);
@@ -242,17 +269,37 @@ fn the_actors_own_detector_finds_eye_contact_and_smile_where_the_photographs_sho
     assert!(status.success(), "actor: {}", actor.log_tail(30));
     let a = actor_summary(&actor).unwrap();
     let log = served(&d.join("served.jsonl"));
-    let by_driver = |what: &str| {
-        log.iter().filter(|s| s.command == "act").filter(|s| s.events.as_ref().is_some_and(|e| e[what])).count()
-    };
-    println!(
-        "actor's detections {:?}; the driver's: eye contact {}, smile {}",
-        a.events,
-        by_driver("eye_contact"),
-        by_driver("smile")
-    );
+    println!("the actor's detections (handshake, eye contact, smile): {:?}", a.events);
+    // The driver sent none: the events are the actor's own.
+    assert!(log.iter().all(|s| s.events.is_none()));
     // The photographs alternate, the first act showing camera(): the astronaut on every second step.
     assert_eq!(a.steps, STEPS);
     assert_eq!(a.events, [0, STEPS / 2, STEPS / 2]);
-    assert_eq!((by_driver("eye_contact"), by_driver("smile")), (STEPS / 2, STEPS / 2));
+}
+
+/// A driver that can never be right (here a fake robot whose every reply
+/// is truncated) makes the robot act for nothing: after 10
+/// refused replies in a row to one command the actor stops and says why,
+/// rather than loop forever.
+#[test]
+fn an_actor_stops_with_the_reason_when_every_reply_of_its_driver_is_refused() {
+    let Some(bench) = Bench::start() else { return };
+    let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
+    let (d, port) = (dir.path(), *port);
+    let (mut robot, robot_out) = start_fake_robot(
+        python,
+        d,
+        port,
+        "robot",
+        &["--scikit-image", "--faults-every", "1", "--fault-kinds", "truncated"],
+    );
+    wait_for_text(&mut robot, &robot_out, "HRI-ROBOT-UP", Duration::from_secs(60));
+    let mut actor = start(bins, "hri-actor", "actor", &cmd.actor(&robot_actor(d, 5, 100, 10.0)), logs).unwrap();
+    let status = actor.wait_timeout(Duration::from_secs(120)).unwrap();
+    let stderr = std::fs::read_to_string(&actor.stderr).unwrap();
+    let error = stderr.lines().find(|l| l.starts_with("error:")).unwrap_or_default().to_string();
+    println!("{error}");
+    assert!(!status.success(), "{}", actor.log_tail(30));
+    assert!(error.contains("were refused 10 times in a row"), "{}", actor.log_tail(20));
+    assert_eq!(served(&d.join("served.jsonl")).iter().filter(|s| s.faulty).count(), 10);
 }

@@ -341,16 +341,17 @@ fn answering(session: &zenoh::Session, key: &str) -> (Arc<AtomicUsize>, zenoh::q
     (n, q)
 }
 
-/// Issue 20 on the secure profile: a robot's driver logs in with its
-/// robot's credentials (docs/robot-protocol.md, "Security"); its actor
-/// reaches it on the robot's own `io/act`, and another robot can neither
-/// ask it nor answer in its place.
+/// Issue 20 on the secure profile: a robot's driver logs in as its own
+/// user (`robot-SITE-ROBOT`, docs/robot-protocol.md, "Security"); its actor
+/// reaches it on the robot's own `io/act`, another robot can neither ask it
+/// nor answer in its place, and the driver can do nothing else.
 #[test]
 fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
     let router = SecureRouter::start();
     let (cafeteria, reception) = (robot("cafeteria"), robot("reception"));
-    let driver = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let driver = router.login("actor.json5", "robot-cafeteria-pepper-1");
     let actor = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let replay = router.login("replay.json5", "replay");
     let other = router.login("actor.json5", "actor-reception-pepper-1");
     // Another robot's impostor driver on the cafeteria's key, in a session
     // of its own (a session answers its own queries without the router).
@@ -371,10 +372,23 @@ fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
     assert_eq!(asked.load(Ordering::SeqCst), 1, "only the actor's query reached the driver");
     assert_eq!((from_other, reception_key), (0, 0));
     assert_eq!(impostor_asked.load(Ordering::SeqCst), 0);
+    // The driver's user may answer and nothing else: not put its robot's
+    // steps, not read the weights (the actor's puts and reads show both arrive).
+    let learner = router.login("learner.json5", "learner");
+    let (steps, _s) = counter(&replay, &cafeteria.step_key());
+    let (weights_at_driver, _w1) = counter(&driver, QNET);
+    let (weights_at_actor, _w2) = counter(&actor, QNET);
+    std::thread::sleep(Duration::from_millis(500));
+    put(&driver, &cafeteria.step_key(), 5);
+    put(&actor, &cafeteria.step_key(), 3);
+    put(&learner, QNET, 4);
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(steps.load(Ordering::SeqCst), 3, "only the actor's steps");
+    assert_eq!((weights_at_actor.load(Ordering::SeqCst), weights_at_driver.load(Ordering::SeqCst)), (4, 0));
 }
 
 /// The Python driver (robot/python) on the secure profile: it logs in as
-/// its robot over TLS with the actor's config file and credentials, as
+/// its robot's driver over TLS with the actor's config file and its own credentials, as
 /// README "Connect a Pepper" says, and answers a real command with a
 /// frame bundle that passes the actor's checks; the other robot's query
 /// gets nothing.
@@ -385,7 +399,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
         return;
     };
     let router = SecureRouter::start();
-    let user = "actor-cafeteria-pepper-1";
+    let user = "robot-cafeteria-pepper-1";
     let out = router.dir.path().join("driver.out");
     let child = std::process::Command::new(&python)
         .args(["-m", "hri_robot.cli", "fake", "--scikit-image", "--site", "cafeteria", "--robot", "pepper-1"])
@@ -418,6 +432,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
         index: 0,
         policy_version: 0,
         greedy: false,
+        retry: None,
     };
     let ask = |session: &zenoh::Session| {
         let got = session
@@ -431,7 +446,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
             .collect::<Vec<_>>()
     };
     let other = ask(&router.login("actor.json5", "actor-reception-pepper-1"));
-    let own = ask(&router.login("actor.json5", user));
+    let own = ask(&router.login("actor.json5", "actor-cafeteria-pepper-1"));
     assert_eq!(other.len(), 0, "another robot reached the driver");
     assert_eq!(own.len(), 1);
     let bundle = FrameBundle::parse(&own[0], &command).expect("a bundle the actor takes");

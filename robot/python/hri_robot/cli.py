@@ -120,6 +120,8 @@ def parser() -> argparse.ArgumentParser:
             s.add_argument("--faults-every", type=int, default=0,
                            help="tests: every Nth reply is a bad one (wrong size, truncated, unknown "
                                 "step id, NaN depth, wrong frame count, in turn)")
+            s.add_argument("--fault-kinds", default=None,
+                           help="tests: the faults to send, comma-separated (default: all, in turn)")
             s.add_argument("--stall-at", type=int, default=0,
                            help="tests: hang on the Nth command, mid-step (to be killed)")
             s.add_argument("--seed", type=int, default=1)
@@ -140,7 +142,7 @@ def main(argv=None) -> int:
             robot = naoqi_robot(args.qi_url)
             events = opencv_events() if args.detector == "opencv" else None
         else:
-            from .fake import DatasetFrames, Faults, PhotoFrames, fake_robot, recorded_events
+            from .fake import FAULT_KINDS, DatasetFrames, Faults, PhotoFrames, fake_robot, recorded_events
 
             if args.dataset:
                 source = DatasetFrames(args.dataset)
@@ -158,7 +160,8 @@ def main(argv=None) -> int:
             else:
                 events = opencv_events()
             if args.faults_every or args.stall_at:
-                fault = Faults(args.faults_every, args.stall_at)
+                kinds = args.fault_kinds.split(",") if args.fault_kinds else FAULT_KINDS
+                fault = Faults(args.faults_every, args.stall_at, kinds)
     except (RuntimeError, ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

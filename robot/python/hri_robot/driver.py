@@ -55,9 +55,12 @@ class Driver:
         # A new id each start: the actor's log notes a restart.
         self.boot_id = uuid.uuid4().hex[:12]
         self.served_log = open(served_log, "a", buffering=1) if served_log else None
-        # Test hook: given a command and the good reply, a bad one to send instead.
+        # Test hook: given a command and the good reply, (kind, a bad reply) to send instead.
         self.fault = fault
         self.answered = 0
+        # The last good reply, sent again (not acted again) when the actor
+        # says it got no answer to that step id.
+        self.last = None
 
     def handle(self, payload: bytes):
         """Answers one command: (True, bundle) or (False, error payload)."""
@@ -65,6 +68,11 @@ class Driver:
             command = Command.parse(payload)
         except (ProtocolError, KeyError, ValueError, TypeError) as e:
             return False, error_reply(None, str(e))
+        if command.retry == "unanswered" and self.last is not None and self.last[0] == command.step_id:
+            # The robot did this step; its reply was lost. Acting again would
+            # show the actor the consequences of two actions as one.
+            self._note(command, None, ActionResult(), None, resent=True)
+            return True, self.last[1]
         result = ActionResult()
         try:
             if self.robot.on_command is not None:
@@ -85,6 +93,7 @@ class Driver:
         except Exception as e:  # the robot's own failure: tell the actor, which sends again
             log.exception("step %s failed", command.step_id)
             return False, error_reply(command.step_id, f"{type(e).__name__}: {e}")
+        over = command.command == "act" and self.robot.episode_over is not None and self.robot.episode_over()
         bundle = encode_bundle(
             command,
             capture,
@@ -92,12 +101,16 @@ class Driver:
             touch=result.touch,
             events=events,
             boot_id=self.boot_id,
+            episode_over=over,
         )
         bad = self.fault(command, bundle) if self.fault else None
-        self._note(command, events, result, bad is not None)
-        return True, bad if bad is not None else bundle
+        self._note(command, events, result, bad[0] if bad else None, episode_over=over)
+        if bad is not None:
+            return True, bad[1]
+        self.last = (command.step_id, bundle)
+        return True, bundle
 
-    def _note(self, command: Command, events, result: ActionResult, faulty: bool):
+    def _note(self, command: Command, events, result: ActionResult, fault, resent=False, episode_over=False):
         """One JSON line per reply, written before it is sent (the tests compare)."""
         if self.served_log is None:
             return
@@ -111,7 +124,11 @@ class Driver:
                     "policy_version": command.policy_version,
                     "handshake": result.handshake,
                     "events": events,
-                    "faulty": faulty,
+                    "faulty": fault is not None,
+                    "fault": fault,
+                    "resent": resent,
+                    "episode_over": episode_over,
+                    "retry": command.retry,
                     "boot_id": self.boot_id,
                 }
             )
@@ -130,6 +147,13 @@ class Driver:
                 if query is None:
                     time.sleep(0.002)
                     continue
+                # Commands that queued while the robot was busy are stale but
+                # the newest: the actor sent them again because it gave up
+                # on the older ones, which are dropped unanswered.
+                newer = queryable.try_recv()
+                while newer is not None:
+                    query.drop()
+                    query, newer = newer, queryable.try_recv()
                 with query:
                     payload = query.payload.to_bytes() if query.payload is not None else b""
                     ok, data = self.handle(payload)

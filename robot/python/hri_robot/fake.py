@@ -32,7 +32,15 @@ NEAR_MM, FAR_MM = 400.0, 3680.0  # Pepper's 8-bit depth range (docs/robot-protoc
 
 
 class DatasetFrames:
-    """A recorded dataset's states and events, in row order, looping."""
+    """A recorded dataset's states and events, in row order, looping.
+
+    Every transition it serves is one the recording holds: ``act`` at row
+    k serves row k's events (which followed row k's action) and row k+1's
+    state, as long as row k+1 continues row k's episode. Where the recorded
+    episode ends (a terminal row, a gap in the step numbers, the last row),
+    there is no recorded next state: ``act`` says the episode is over
+    (``episode_over``), and the next ``observe`` starts at the next recorded
+    episode's first row."""
 
     def __init__(self, folder: str):
         self.folder = folder
@@ -44,6 +52,14 @@ class DatasetFrames:
         if not self.rows:
             raise ValueError(f"{path} has no steps")
         self.cursor = 0
+        self.over = False
+
+    def _ends_episode(self, k: int) -> bool:
+        row = self.rows[k]
+        if row["terminal"] == "1" or k + 1 == len(self.rows):
+            return True
+        nxt = self.rows[k + 1]
+        return nxt["episode"] != row["episode"] or int(nxt["step"]) != int(row["step"]) + 1
 
     def _frames(self, row: dict, modality: str) -> np.ndarray:
         ep, step = int(row["episode"]), int(row["step"])
@@ -56,19 +72,34 @@ class DatasetFrames:
             frames.append(img)
         return np.stack(frames)
 
+    def _state(self, k: int):
+        row = self.rows[k]
+        return self._frames(row, "gray"), self._frames(row, "depth")
+
     def observe(self):
-        """The current row's state."""
-        row = self.rows[self.cursor]
-        return self._frames(row, "gray"), self._frames(row, "depth"), None
+        """The current row's state (after an episode's end: the next episode's first)."""
+        if self.over:
+            self.cursor = (self.cursor + 1) % len(self.rows)
+            self.over = False
+        gray, depth = self._state(self.cursor)
+        return gray, depth, None
 
     def act(self):
-        """The next row's state, and the events that followed the current row's action."""
+        """The current row's recorded events and the next row's state; at
+        the end of a recorded episode, the current state again, and the
+        episode is over."""
         row = self.rows[self.cursor]
         events = {"handshake": row["handshake"] == "1", "eye_contact": row["eye_contact"] == "1",
                   "smile": row["smile"] == "1"}
-        self.cursor = (self.cursor + 1) % len(self.rows)
-        gray, depth, _ = self.observe()
+        if self._ends_episode(self.cursor):
+            self.over = True
+        else:
+            self.cursor += 1
+        gray, depth = self._state(self.cursor)
         return gray, depth, events
+
+    def episode_over(self) -> bool:
+        return self.over
 
 
 def fit(photo: np.ndarray) -> np.ndarray:
@@ -95,6 +126,7 @@ class PhotoFrames:
         self.photos = [p if p.ndim == 2 else cv2.cvtColor(p, cv2.COLOR_RGB2GRAY) for p in photos]
         self.rng = np.random.default_rng(seed)
         self.cursor = 0
+        self.over = False
 
     @staticmethod
     def from_folder(folder: str, seed: int = 1) -> "PhotoFrames":
@@ -126,6 +158,9 @@ class PhotoFrames:
         gray, depth = self._view()
         return gray, depth, None
 
+    def episode_over(self) -> bool:
+        return False
+
 
 class FakeRobotState:
     """What the fake robot's services share: the frames and recorded events
@@ -136,8 +171,16 @@ class FakeRobotState:
         self.source = source
         self.frames = None
         self.recorded: Optional[dict] = None
+        # The source's place before the last command, and that command's step id.
+        self.before = None
 
     def on_command(self, command: Command):
+        # A command sent again after a refused or error reply is the same
+        # step: the fake serves it from where it was, so what it serves
+        # stays a transition of the recording (a real robot acts again).
+        if command.retry in ("refused", "error") and self.before and self.before[0] == command.step_id:
+            self.source.cursor, self.source.over = self.before[1]
+        self.before = (command.step_id, (self.source.cursor, getattr(self.source, "over", False)))
         gray, depth, events = self.source.act() if command.command == "act" else self.source.observe()
         self.frames, self.recorded = (gray, depth), events
 
@@ -247,26 +290,32 @@ def fake_robot(source, touch: str = "every:2", act_seconds: float = 0.0, seed: i
     """A fake robot over a frame source (DatasetFrames or PhotoFrames)."""
     state = FakeRobotState(source)
     return Robot(name="fake", video=FakeVideo(state), motion=FakeMotion(state, act_seconds), speech=FakeSpeech(),
-                 touch=TouchRule(touch, state, seed), on_command=state.on_command)
+                 touch=TouchRule(touch, state, seed), on_command=state.on_command,
+                 episode_over=source.episode_over)
 
 
-FAULT_KINDS = ("wrong_size", "truncated", "unknown_step", "nan_depth", "wrong_count")
+FAULT_KINDS = ("wrong_size", "truncated", "unknown_step", "nan_depth", "wrong_count", "swapped_size")
 
 
 class Faults:
     """For tests: every ``every``-th reply is a bad one, of each kind in
-    turn (0: none); with ``stall_at`` the driver hangs on that command, its
+    turn (0: none; ``swapped_size`` keeps the byte count, so it is caught
+    only by the actor's memory of the camera's sizes); with ``stall_at`` the driver hangs on that command, its
     frames captured and never sent, as a robot that dies mid-step (the
     test then kills it)."""
 
-    def __init__(self, every: int = 0, stall_at: int = 0):
+    def __init__(self, every: int = 0, stall_at: int = 0, kinds: Sequence[str] = FAULT_KINDS):
         if every < 0 or stall_at < 0:
             raise ValueError("--faults-every and --stall-at take N >= 0")
-        self.every, self.stall_at = every, stall_at
+        unknown = [k for k in kinds if k not in FAULT_KINDS]
+        if unknown or not kinds:
+            raise ValueError(f"fault kinds {unknown or kinds} are not among {', '.join(FAULT_KINDS)}")
+        self.every, self.stall_at, self.kinds = every, stall_at, tuple(kinds)
         self.replies = 0
         self.sent: List[str] = []
 
-    def __call__(self, command: Command, bundle: bytes) -> Optional[bytes]:
+    def __call__(self, command: Command, bundle: bytes):
+        """None, or (the fault's kind, the bad reply)."""
         self.replies += 1
         if self.replies == self.stall_at:
             print(f"HRI-ROBOT-STALLED step_id={command.step_id}", flush=True)
@@ -274,7 +323,7 @@ class Faults:
                 time.sleep(3600)
         if not self.every or self.replies % self.every:
             return None
-        kind = FAULT_KINDS[len(self.sent) % len(FAULT_KINDS)]
+        kind = self.kinds[len(self.sent) % len(self.kinds)]
         self.sent.append(kind)
         header, gray, depth = decode_bundle(bundle)
         extra = {k: header.get(k) for k in ("touch", "events", "boot_id")}
@@ -282,11 +331,16 @@ class Faults:
                           frame_ms=header["frame_ms"])
         log.info("sending a faulty reply (%s) to step %s", kind, command.step_id)
         if kind == "truncated":
-            return bundle[:-1000]
+            return kind, bundle[:-1000]
         if kind == "unknown_step":
-            return encode_bundle(replace(command, step_id=command.step_id + 1000), capture,
-                                 handshake=header.get("handshake"), **extra)
-        if kind == "wrong_size":
+            return kind, encode_bundle(replace(command, step_id=command.step_id + 1000), capture,
+                                       handshake=header.get("handshake"), **extra)
+        if kind == "swapped_size":
+            # The same bytes, width and height swapped: only the actor's
+            # memory of this camera's sizes can tell.
+            n, h, w = gray.shape
+            capture = replace(capture, gray=gray.reshape(n, w, h), depth=depth.reshape(depth.shape[0], w, h))
+        elif kind == "wrong_size":
             capture = replace(capture, gray=np.ascontiguousarray(gray[:, :10, :10]),
                               depth=np.ascontiguousarray(depth[:, :10, :10]))
         elif kind == "wrong_count":
@@ -295,4 +349,4 @@ class Faults:
             metres = np.full(depth.shape, 2.0, DEPTH_ENCODINGS["depth32f_m"])
             metres[3, :4, :4] = np.nan
             capture = replace(capture, depth=metres, depth_encoding="depth32f_m")
-        return encode_bundle(command, capture, handshake=header.get("handshake"), **extra)
+        return kind, encode_bundle(command, capture, handshake=header.get("handshake"), **extra)

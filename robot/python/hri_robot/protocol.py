@@ -46,6 +46,9 @@ class Command:
     index: int
     policy_version: int
     greedy: bool
+    # Why the command is sent again: None the first time, else "refused",
+    # "error" or "unanswered" (after which a reply already sent may be sent again).
+    retry: Optional[str] = None
 
     @staticmethod
     def parse(payload: bytes) -> "Command":
@@ -75,6 +78,7 @@ class Command:
             index=int(d.get("index", 0)),
             policy_version=int(d.get("policy_version", 0)),
             greedy=bool(d.get("greedy", False)),
+            retry=d.get("retry"),
         )
 
 
@@ -97,6 +101,7 @@ def encode_bundle(
     touch: Optional[float] = None,
     events: Optional[dict] = None,
     boot_id: Optional[str] = None,
+    episode_over: bool = False,
 ) -> bytes:
     """The reply to ``command``: header and planes."""
     gray, depth = capture.gray, capture.depth
@@ -124,6 +129,8 @@ def encode_bundle(
         header["events"] = {"eye_contact": bool(events["eye_contact"]), "smile": bool(events["smile"])}
     if boot_id is not None:
         header["boot_id"] = boot_id
+    if episode_over:
+        header["episode_over"] = True
     text = json.dumps(header).encode("utf-8")
     body = np.ascontiguousarray(gray).tobytes() + np.ascontiguousarray(depth.astype(dtype, copy=False)).tobytes()
     return BUNDLE_MAGIC + struct.pack("<I", len(text)) + text + body

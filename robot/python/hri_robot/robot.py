@@ -82,6 +82,9 @@ class Robot:
     # Told each command before its action and capture start (a fake robot
     # draws the step's frames here); a real robot needs none.
     on_command: Optional[Callable[[Command], None]] = None
+    # Asked after each act whether the robot's interaction ended with it
+    # (a fake robot at the end of a recorded episode); a real robot needs none.
+    episode_over: Optional[Callable[[], bool]] = None
 
 
 @dataclass(frozen=True)

@@ -24,21 +24,23 @@ def command(step_id, action=None, **extra):
     return json.dumps(c).encode()
 
 
-def write_dataset(folder, rows, side=20):
-    """A dataset in the fleet's format: row i's frames are all gray value 10*i."""
+def write_dataset(folder, rows, side=20, episodes=1):
+    """A dataset in the fleet's format, ``episodes`` times ``rows``: row i
+    of episode e has frames of gray value 10*i + e, depth 255 at i == 0."""
     lines = ["episode,step,action,handshake,eye_contact,smile,terminal,label"]
-    for i, (action, hs, eye, smile) in enumerate(rows):
-        lines.append(f"0,{i},{action},{hs},{eye},{smile},{int(i == len(rows) - 1)},")
-        d = os.path.join(folder, "frames", "ep0000")
+    for e in range(episodes):
+        d = os.path.join(folder, "frames", f"ep{e:04}")
         os.makedirs(d, exist_ok=True)
-        for k in range(8):
-            cv2.imwrite(os.path.join(d, f"gray_{i:06}_{k}.png"), np.full((side, side), 10 * i, np.uint8))
-            cv2.imwrite(os.path.join(d, f"depth_{i:06}_{k}.png"), np.full((side, side), 255 if i == 0 else 0,
-                                                                       np.uint8))
+        for i, (action, hs, eye, smile) in enumerate(rows):
+            lines.append(f"{e},{i},{action},{hs},{eye},{smile},{int(i == len(rows) - 1)},")
+            for k in range(8):
+                cv2.imwrite(os.path.join(d, f"gray_{i:06}_{k}.png"), np.full((side, side), 10 * i + e, np.uint8))
+                cv2.imwrite(os.path.join(d, f"depth_{i:06}_{k}.png"),
+                            np.full((side, side), 255 if i == 0 else 0, np.uint8))
     with open(os.path.join(folder, "steps.csv"), "w") as f:
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(folder, "manifest.json"), "w") as f:
-        json.dump({"frame_size": side, "steps": len(rows)}, f)
+        json.dump({"frame_size": side, "steps": len(rows) * episodes}, f)
 
 
 @pytest.fixture
@@ -75,6 +77,31 @@ def test_the_fake_robot_serves_a_dataset_in_order_with_its_recorded_events(datas
     assert robot.speech.said == ["Nice to meet you"]
 
 
+def test_every_transition_served_is_a_recorded_one_across_episodes(tmp_path):
+    write_dataset(str(tmp_path), [("W", 0, 0, 0), ("H", 0, 1, 1)], episodes=2)
+    robot = fake_robot(DatasetFrames(str(tmp_path)), touch="recorded")
+    driver = Driver(robot, events=recorded_events(robot.video.state))
+
+    def step(step_id, action=None, **extra):
+        header, gray, _ = decode_bundle(driver.handle(command(step_id, action, **extra))[1])
+        return int(gray[0, 0, 0]), header.get("episode_over", False), header.get("events")
+
+    assert step(1) == (0, False, None)  # episode 0, row 0
+    assert step(2, "W") == (10, False, {"eye_contact": False, "smile": False})  # row 1
+    # Row 1 ends its episode: no recorded next state, the episode is over.
+    assert step(3, "W") == (10, True, {"eye_contact": True, "smile": True})
+    assert step(4) == (1, False, None)  # episode 1, row 0
+    assert step(5, "H")[:2] == (11, False)
+    # The same step sent again after a refused reply is served from where it was.
+    assert step(5, "H", attempt=2, retry="refused")[:2] == (11, False)
+    # After no answer, the driver sends its reply again without acting.
+    said = list(robot.speech.said)
+    assert step(5, "H", attempt=3, retry="unanswered")[:2] == (11, False)
+    assert robot.speech.said == said
+    assert step(6, "W")[:2] == (11, True)
+    assert step(7) == (0, False, None)  # the recording loops
+
+
 def test_bad_commands_get_an_error_reply_and_the_driver_goes_on(dataset):
     driver = Driver(fake_robot(DatasetFrames(dataset)))
     for bad in [b"not json", command(1, "DANCE"), command(1, v=2), command(1, frames=4), b"[]"]:
@@ -92,6 +119,8 @@ def test_each_fault_breaks_the_reply_as_it_says(dataset):
         assert ok
         seen[kind] = data
     assert faults.sent == list(FAULT_KINDS)
+    h, gray, _ = decode_bundle(seen["swapped_size"])
+    assert (h["gray"]["width"], h["gray"]["height"]) == (240, 320)
     good_len = 8 * 240 * 320 * 3  # gray8 + depth16_mm
     h, _, _ = decode_bundle(seen["wrong_size"])
     assert (h["gray"]["width"], h["gray"]["height"]) == (10, 10)

@@ -4,12 +4,15 @@
 //! step's 8 gray and 8 depth frames at the camera's size.
 //!
 //! A step is taken only when a whole reply passes every check
-//! ([`protocol::FrameBundle::parse`]). A reply that does not, an error
-//! reply, or none in time (a robot down or restarting) is counted and the
-//! same command is sent again, with the same step id and the next attempt
-//! number, until it is answered or the actor is stopped: nothing is
-//! recorded of a step the robot did not answer in full, and no step is
-//! skipped. The frames are resized to the model's side here, so a driver
+//! ([`protocol::FrameBundle::parse`], and camera sizes that stay the same
+//! for a driver's run). A reply that does not, an error reply, or none in
+//! time (a robot down or restarting) is counted and the same command is
+//! sent again, with the same step id, the next attempt number and why,
+//! backing off from 0.1 s to `max_backoff`, until it is answered or the
+//! actor is stopped: nothing is recorded of a step the robot did not
+//! answer in full, and no step is skipped. Only a driver whose replies are
+//! refused [`MAX_REFUSALS`] times in a row stops the actor, with the reason:
+//! that is a driver built or set up wrong, not a passing fault. The frames are resized to the model's side here, so a driver
 //! sends what its camera gives.
 
 pub mod detector;
@@ -22,7 +25,7 @@ use detector::{DetectError, EventDetector};
 use hri_common::fleet::{RobotId, RobotIoCounts};
 use hri_common::{Action, Events, State};
 use protocol::{
-    BundleError, Command, CommandKind, DriverError, DriverEvents, FrameBundle, FRAMES_PER_STEP, PROTOCOL_VERSION,
+    BundleError, Command, CommandKind, DriverError, DriverEvents, FrameBundle, Retry, FRAMES_PER_STEP, PROTOCOL_VERSION,
 };
 use resize::resize_plane;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +34,10 @@ use std::time::Duration;
 use tracing::{info, warn};
 use zenoh::query::ConsolidationMode;
 use zenoh::Wait;
+
+/// Refused replies in a row to one command before the actor gives up on a
+/// driver that cannot be right (a wrong setting, not a passing fault).
+pub const MAX_REFUSALS: u32 = 10;
 
 /// How the actor talks to its robot.
 #[derive(Debug, Clone)]
@@ -69,7 +76,8 @@ pub struct RobotEnvironment {
     index: u32,
     /// Whether a state was observed and awaits its action.
     observed: bool,
-    boot_id: Option<String>,
+    /// The driver's boot id and camera sizes (gray, depth), from its first reply.
+    camera: Option<(Option<String>, [(usize, usize); 2])>,
     counts: RobotIoCounts,
     /// The choice behind the coming `step` (its version goes to the robot).
     choice: Option<Choice>,
@@ -92,7 +100,7 @@ impl RobotEnvironment {
             episode: 0,
             index: 0,
             observed: false,
-            boot_id: None,
+            camera: None,
             counts: RobotIoCounts::default(),
             choice: None,
         }
@@ -119,22 +127,25 @@ impl RobotEnvironment {
             index: self.index,
             policy_version,
             greedy,
+            retry: None,
         };
         let mut backoff = Duration::from_millis(100);
+        let mut refusals = 0;
         loop {
             if self.stop.load(Ordering::SeqCst) {
                 return Err(EnvError::Stopped);
             }
             command.attempt += 1;
             self.counts.commands += 1;
-            let checked = self.send(&command)?.and_then(|bundle| match kind {
-                CommandKind::Observe => Ok((bundle, None)),
-                CommandKind::Act => match self.detector.detect(&bundle) {
-                    Ok(events) => Ok((bundle, Some(events))),
-                    Err(DetectError::Refused(e)) => Err(Failure::Refused(e)),
-                    Err(DetectError::Failed(e)) => Err(Failure::Detector(e)),
-                },
-            });
+            let checked =
+                self.send(&command)?.and_then(|bundle| self.check_camera(bundle)).and_then(|bundle| match kind {
+                    CommandKind::Observe => Ok((bundle, None)),
+                    CommandKind::Act => match self.detector.detect(&bundle) {
+                        Ok(events) => Ok((bundle, Some(events))),
+                        Err(DetectError::Refused(e)) => Err(Failure::Refused(e)),
+                        Err(DetectError::Failed(e)) => Err(Failure::Detector(e)),
+                    },
+                });
             let failure = match checked {
                 Err(Failure::Detector(e)) => {
                     return Err(EnvError::Protocol(format!("the actor's event detector failed: {e}")))
@@ -144,19 +155,31 @@ impl RobotEnvironment {
                     if command.attempt > 1 {
                         info!(step_id, attempts = command.attempt, "the robot answered");
                     }
-                    self.note_boot(&bundle.0);
                     return Ok(bundle);
                 }
                 Err(f) => f,
             };
-            match &failure {
+            command.retry = Some(match &failure {
                 Failure::Refused(e) => {
                     self.counts.refused += 1;
+                    refusals += 1;
                     warn!(step_id, attempt = command.attempt, error = %e, "refused the robot's reply; sending the command again");
+                    // A driver that keeps sending what the actor cannot take
+                    // (a camera with 7 frames, no detections where the actor
+                    // wants the driver's) is misconfigured: say so and stop
+                    // rather than make the robot act forever for nothing.
+                    if refusals >= MAX_REFUSALS {
+                        return Err(EnvError::Protocol(format!(
+                            "the robot's replies to step {step_id} were refused {refusals} times in a row, the last \
+                             because {e}: check the driver against docs/robot-protocol.md"
+                        )));
+                    }
+                    Retry::Refused
                 }
                 Failure::DriverError(e) => {
                     self.counts.errors += 1;
                     warn!(step_id, attempt = command.attempt, error = %e, "the robot could not do the step; sending the command again");
+                    Retry::Error
                 }
                 Failure::Detector(_) => unreachable!("returned above"),
                 Failure::Unanswered => {
@@ -167,14 +190,34 @@ impl RobotEnvironment {
                         key = %self.key,
                         "no answer from the robot (down, restarting or too slow); sending the command again"
                     );
+                    Retry::Unanswered
+                }
+            });
+            std::thread::sleep(backoff);
+            backoff = (backoff * 2).min(self.settings.max_backoff);
+        }
+    }
+
+    /// The camera's sizes are fixed for a driver's run (its `boot_id`): a
+    /// reply whose planes change size, or swap width and height, is refused.
+    fn check_camera(&mut self, bundle: FrameBundle) -> Result<FrameBundle, Failure> {
+        let h = &bundle.header;
+        let sizes = [(h.gray.width, h.gray.height), (h.depth.width, h.depth.height)];
+        match &self.camera {
+            Some((boot, fixed)) if *boot == h.boot_id => {
+                if *fixed != sizes {
+                    return Err(Failure::Refused(BundleError::SizeChanged { was: *fixed, now: sizes }));
                 }
             }
-            // A refused reply is sent again at once: the robot is there. Silence backs off.
-            if matches!(failure, Failure::Unanswered | Failure::DriverError(_)) {
-                std::thread::sleep(backoff);
-                backoff = (backoff * 2).min(self.settings.max_backoff);
+            known => {
+                if let Some((_, was)) = known {
+                    info!(boot_id = h.boot_id.as_deref().unwrap_or(""), ?was, now = ?sizes, "the robot restarted");
+                }
+                info!(gray = ?sizes[0], depth = ?sizes[1], "the robot's camera sizes");
+                self.camera = Some((h.boot_id.clone(), sizes));
             }
         }
+        Ok(bundle)
     }
 
     /// One sending: the first reply decides; more replies are counted.
@@ -197,27 +240,24 @@ impl RobotEnvironment {
                 Ok(sample) => FrameBundle::parse(&sample.payload().to_bytes(), command).map_err(Failure::Refused),
                 Err(err) => {
                     let bytes = err.payload().to_bytes();
-                    let text = match serde_json::from_slice::<DriverError>(&bytes) {
-                        Ok(e) => e.error,
-                        Err(_) => String::from_utf8_lossy(&bytes).into_owned(),
-                    };
-                    Err(Failure::DriverError(text))
+                    // Zenoh (the session, or a router on the way) ends a query
+                    // that timed out with its own error reply, "Timeout"; a
+                    // driver's error replies are JSON.
+                    if &bytes[..] == b"Timeout" {
+                        Err(Failure::Unanswered)
+                    } else {
+                        let text = match serde_json::from_slice::<DriverError>(&bytes) {
+                            Ok(e) => e.error,
+                            Err(_) => String::from_utf8_lossy(&bytes).into_owned(),
+                        };
+                        Err(Failure::DriverError(text))
+                    }
                 }
             });
             // The first reply decides; the query ends when every driver on
             // the key is done (at once for one) or at the timeout.
         }
         Ok(outcome.unwrap_or(Err(Failure::Unanswered)))
-    }
-
-    fn note_boot(&mut self, bundle: &FrameBundle) {
-        let boot = bundle.header.boot_id.clone();
-        if boot.is_some() && self.boot_id.is_some() && boot != self.boot_id {
-            info!(boot_id = boot.as_deref().unwrap_or(""), "the robot restarted");
-        }
-        if boot.is_some() {
-            self.boot_id = boot;
-        }
     }
 
     /// The bundle's frames at the model's size.
@@ -265,7 +305,8 @@ impl Environment for RobotEnvironment {
             smile: detected.smile,
         };
         self.index += 1;
-        let terminal = self.index as usize >= self.settings.episode_steps;
+        // The episode ends after its steps, or where the robot says its interaction ended.
+        let terminal = self.index as usize >= self.settings.episode_steps || bundle.header.episode_over;
         let next = (!terminal).then(|| Observation { state: self.state(&bundle), label: None });
         if terminal {
             self.observed = false;

@@ -58,6 +58,23 @@ pub struct Command {
     pub policy_version: u64,
     /// Whether the action was the greedy one.
     pub greedy: bool,
+    /// Why the command is sent again (absent the first time). After
+    /// `unanswered`, a driver that did answer this step id may send the
+    /// same reply again instead of acting twice (the reply was lost).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub retry: Option<Retry>,
+}
+
+/// Why a command is sent again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Retry {
+    /// The reply was refused: act again.
+    Refused,
+    /// The driver sent an error reply.
+    Error,
+    /// No reply came in time.
+    Unanswered,
 }
 
 impl Command {
@@ -142,6 +159,10 @@ pub struct BundleHeader {
     /// robot restarted.
     #[serde(default)]
     pub boot_id: Option<String>,
+    /// With `act`: the robot's interaction ended with this step (a fake
+    /// robot at the end of a recorded episode); the step is terminal.
+    #[serde(default)]
+    pub episode_over: bool,
 }
 
 /// The driver's error reply (`reply_err`, JSON).
@@ -179,6 +200,8 @@ pub enum BundleError {
     MissingHandshake,
     #[error("the reply carries no \"events\", and this actor takes the driver's detections (--detector driver)")]
     MissingEvents,
+    #[error("the camera's sizes (gray, depth) changed from {was:?} to {now:?} without a restart of the driver")]
+    SizeChanged { was: [(usize, usize); 2], now: [(usize, usize); 2] },
     #[error("frame_ms has {got} times for {FRAMES_PER_STEP} frames")]
     Timestamps { got: usize },
 }
@@ -313,6 +336,7 @@ mod tests {
             index: 0,
             policy_version: 0,
             greedy: false,
+            retry: None,
         }
     }
 
@@ -328,6 +352,7 @@ mod tests {
             touch: None,
             events: None,
             boot_id: None,
+            episode_over: false,
         }
     }
 
