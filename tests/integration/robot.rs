@@ -193,7 +193,7 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
     let boots: BTreeSet<&str> = log.iter().map(|s| s.boot_id.as_str()).collect();
     let faulty = log.iter().filter(|s| s.faulty).count() as u64;
     let acts: BTreeSet<u64> = log.iter().filter(|s| s.command == "act" && !s.faulty).map(|s| s.step_id).collect();
-    let observes = log.iter().filter(|s| s.command == "observe" && !s.faulty).count();
+    let observes = log.iter().filter(|s| s.command == "observe" && !s.faulty && !s.resent).count();
     println!(
         "robot: {} replies from {} boots, {faulty} faulty; distinct steps acted {}; actor: {io:?}",
         log.len(),

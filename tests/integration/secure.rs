@@ -423,6 +423,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
     let cafeteria = robot("cafeteria");
     let command = Command {
         v: PROTOCOL_VERSION,
+        run_id: 1,
         step_id: 7,
         attempt: 1,
         command: CommandKind::Observe,

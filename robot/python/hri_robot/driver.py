@@ -68,11 +68,12 @@ class Driver:
             command = Command.parse(payload)
         except (ProtocolError, KeyError, ValueError, TypeError) as e:
             return False, error_reply(None, str(e))
-        if command.retry == "unanswered" and self.last is not None and self.last[0] == command.step_id:
+        if command.retry == "unanswered" and self.last is not None and self.last[0] == (command.run_id, command.step_id):
             # The robot did this step; its reply was lost. Acting again would
             # show the actor the consequences of two actions as one.
-            self._note(command, None, ActionResult(), None, resent=True)
-            return True, self.last[1]
+            _, bundle, events, result, over = self.last
+            self._note(command, events, result, None, resent=True, episode_over=over)
+            return True, bundle
         result = ActionResult()
         try:
             if self.robot.on_command is not None:
@@ -107,7 +108,7 @@ class Driver:
         self._note(command, events, result, bad[0] if bad else None, episode_over=over)
         if bad is not None:
             return True, bad[1]
-        self.last = (command.step_id, bundle)
+        self.last = ((command.run_id, command.step_id), bundle, events, result, over)
         return True, bundle
 
     def _note(self, command: Command, events, result: ActionResult, fault, resent=False, episode_over=False):

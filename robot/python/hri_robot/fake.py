@@ -175,12 +175,13 @@ class FakeRobotState:
         self.before = None
 
     def on_command(self, command: Command):
-        # A command sent again after a refused or error reply is the same
-        # step: the fake serves it from where it was, so what it serves
-        # stays a transition of the recording (a real robot acts again).
-        if command.retry in ("refused", "error") and self.before and self.before[0] == command.step_id:
+        # A command sent again (whatever the reason) is the same step: the
+        # fake serves it from where it was, so what it serves stays a
+        # transition of the recording (a real robot acts again).
+        key = (command.run_id, command.step_id)
+        if command.retry is not None and self.before and self.before[0] == key:
             self.source.cursor, self.source.over = self.before[1]
-        self.before = (command.step_id, (self.source.cursor, getattr(self.source, "over", False)))
+        self.before = (key, (self.source.cursor, self.source.over))
         gray, depth, events = self.source.act() if command.command == "act" else self.source.observe()
         self.frames, self.recorded = (gray, depth), events
 

@@ -49,6 +49,8 @@ class Command:
     # Why the command is sent again: None the first time, else "refused",
     # "error" or "unanswered" (after which a reply already sent may be sent again).
     retry: Optional[str] = None
+    # A random id of the actor's run: step ids are unique within it.
+    run_id: int = 0
 
     @staticmethod
     def parse(payload: bytes) -> "Command":
@@ -79,6 +81,7 @@ class Command:
             policy_version=int(d.get("policy_version", 0)),
             greedy=bool(d.get("greedy", False)),
             retry=d.get("retry"),
+            run_id=int(d.get("run_id", 0)),
         )
 
 

@@ -77,7 +77,11 @@ pub struct RobotEnvironment {
     /// Whether a state was observed and awaits its action.
     observed: bool,
     /// The driver's boot id and camera sizes (gray, depth), from its first reply.
-    camera: Option<(Option<String>, [(usize, usize); 2])>,
+    camera: Option<(String, [(usize, usize); 2])>,
+    /// New sizes of the last refused reply, if that was why it was refused.
+    odd_sizes: Option<[(usize, usize); 2]>,
+    /// A random id of this actor's run, in every command: step ids are unique within it.
+    run_id: u64,
     counts: RobotIoCounts,
     /// The choice behind the coming `step` (its version goes to the robot).
     choice: Option<Choice>,
@@ -101,6 +105,9 @@ impl RobotEnvironment {
             index: 0,
             observed: false,
             camera: None,
+            odd_sizes: None,
+            // Below 2^53, so a driver whose JSON numbers are doubles reads it exactly.
+            run_id: rand::random::<u64>() >> 11,
             counts: RobotIoCounts::default(),
             choice: None,
         }
@@ -118,6 +125,7 @@ impl RobotEnvironment {
         let (policy_version, greedy) = self.choice.map_or((0, false), |c| (c.version, c.greedy));
         let mut command = Command {
             v: PROTOCOL_VERSION,
+            run_id: self.run_id,
             step_id,
             attempt: 0,
             command: kind,
@@ -178,12 +186,14 @@ impl RobotEnvironment {
                 }
                 Failure::DriverError(e) => {
                     self.counts.errors += 1;
+                    refusals = 0;
                     warn!(step_id, attempt = command.attempt, error = %e, "the robot could not do the step; sending the command again");
                     Retry::Error
                 }
                 Failure::Detector(_) => unreachable!("returned above"),
                 Failure::Unanswered => {
                     self.counts.unanswered += 1;
+                    refusals = 0;
                     warn!(
                         step_id,
                         attempt = command.attempt,
@@ -200,23 +210,36 @@ impl RobotEnvironment {
 
     /// The camera's sizes are fixed for a driver's run (its `boot_id`): a
     /// reply whose planes change size, or swap width and height, is refused.
+    /// Two refused replies in a row with the same new sizes are taken as the
+    /// camera's (a first reply that was itself the odd one out must not
+    /// lock the actor out). A driver without a `boot_id` is not held to
+    /// its sizes: nothing tells its restarts apart.
     fn check_camera(&mut self, bundle: FrameBundle) -> Result<FrameBundle, Failure> {
         let h = &bundle.header;
         let sizes = [(h.gray.width, h.gray.height), (h.depth.width, h.depth.height)];
+        let Some(boot) = h.boot_id.clone() else { return Ok(bundle) };
         match &self.camera {
-            Some((boot, fixed)) if *boot == h.boot_id => {
-                if *fixed != sizes {
-                    return Err(Failure::Refused(BundleError::SizeChanged { was: *fixed, now: sizes }));
+            Some((known, fixed)) if *known == boot && *fixed != sizes => {
+                if self.odd_sizes == Some(sizes) {
+                    warn!(was = ?fixed, now = ?sizes, "the robot's camera sizes changed (twice in a row): taking the new ones");
+                    self.camera = Some((boot, sizes));
+                    self.odd_sizes = None;
+                } else {
+                    let was = *fixed;
+                    self.odd_sizes = Some(sizes);
+                    return Err(Failure::Refused(BundleError::SizeChanged { was, now: sizes }));
                 }
             }
+            Some((known, _)) if *known == boot => {}
             known => {
                 if let Some((_, was)) = known {
-                    info!(boot_id = h.boot_id.as_deref().unwrap_or(""), ?was, now = ?sizes, "the robot restarted");
+                    info!(boot_id = %boot, ?was, now = ?sizes, "the robot restarted");
                 }
                 info!(gray = ?sizes[0], depth = ?sizes[1], "the robot's camera sizes");
-                self.camera = Some((h.boot_id.clone(), sizes));
+                self.camera = Some((boot, sizes));
             }
         }
+        self.odd_sizes = None;
         Ok(bundle)
     }
 

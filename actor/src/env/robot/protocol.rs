@@ -41,6 +41,8 @@ pub enum CommandKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Command {
     pub v: u32,
+    /// A random id of the actor's run (a restarted actor has a new one).
+    pub run_id: u64,
     /// Unique within the actor's run; the reply must carry it back.
     pub step_id: u64,
     /// 1 for a command's first sending, 2, 3, ... when it is sent again.
@@ -327,6 +329,7 @@ mod tests {
     fn command(step_id: u64, action: Option<&str>) -> Command {
         Command {
             v: PROTOCOL_VERSION,
+            run_id: 9,
             step_id,
             attempt: 1,
             command: if action.is_some() { CommandKind::Act } else { CommandKind::Observe },
