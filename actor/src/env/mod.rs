@@ -1,6 +1,6 @@
-//! The environment an actor acts in, behind one trait: the toy scene today, the
-//! simulated public place and a real robot bridge later, and recorded datasets
-//! played back as if live.
+//! The environment an actor acts in, behind one trait: the toy scene, the
+//! simulated public place (`crate::sim`), recorded datasets played back as if
+//! live, and a real robot over the robot protocol (`robot`, docs/robot-protocol.md).
 //!
 //! The protocol is the paper's interaction step: the actor observes s(t),
 //! chooses a(t), the environment executes it and reports the events e(t+1)
