@@ -10,7 +10,7 @@ use hri_broker::fleet::{
 use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
 use hri_common::fleet::ActorSummary;
 use hri_tests::foreign::ForeignSent;
-use hri_tests::{small_fleet, TEST_FRAME_SIZE};
+use hri_tests::{small_fleet, small_learner, TEST_FRAME_SIZE};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -162,17 +162,7 @@ impl Bench {
     }
 
     fn learner_with(&self, name: &str, episodes: u64, resume: bool, extra: Vec<String>) -> Proc {
-        let spec = LearnerSpec {
-            out: self.dir.path().join("learner"),
-            episodes,
-            episode_steps: 60,
-            frame_size: TEST_FRAME_SIZE,
-            minibuffer: 60,
-            replays: 1,
-            config: None,
-            resume,
-            extra,
-        };
+        let spec = LearnerSpec { resume, extra, ..small_learner(self.dir.path().join("learner"), episodes) };
         start(&self.bins, "hri-learner", name, &self.cmd.learner(&spec), &self.logs()).unwrap()
     }
 

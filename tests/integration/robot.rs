@@ -5,9 +5,9 @@
 //! whose steps go through a real router to the replay service and train
 //! the learner, whose weights come back to the actor.
 
-use hri_broker::fleet::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines, LearnerSpec};
+use hri_broker::fleet::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
 use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
-use hri_tests::{write_toy_dataset, TEST_FRAME_SIZE};
+use hri_tests::{small_learner, write_toy_dataset, TEST_FRAME_SIZE};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -143,17 +143,7 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
     let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
     let (d, port) = (dir.path(), *port);
     write_toy_dataset(&d.join("dataset"), 150, 30, 4);
-    let learner = LearnerSpec {
-        out: d.join("learner"),
-        episodes: 2,
-        episode_steps: 60,
-        frame_size: TEST_FRAME_SIZE,
-        minibuffer: 60,
-        replays: 1,
-        config: None,
-        resume: false,
-        extra: vec![],
-    };
+    let learner = small_learner(d.join("learner"), 2);
     let _learner = start(bins, "hri-learner", "learner", &cmd.learner(&learner), logs).unwrap();
 
     let dataset = d.join("dataset").display().to_string();

@@ -15,7 +15,7 @@ use hri_broker::session::{CREDENTIALS_ENV, SECRETS_ENV};
 use hri_broker::{load_config_with, Endpoints};
 use hri_common::fleet::keys::{sample_key, ALL_STEPS, LEARNER_EPISODE, QNET, QNET_LATEST};
 use hri_common::fleet::{RobotId, StepMessage, WeightsMessage, WeightsSigner};
-use hri_tests::{small_fleet, TEST_FRAME_SIZE};
+use hri_tests::{small_fleet, small_learner, TEST_FRAME_SIZE};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -681,17 +681,7 @@ impl OpenFleet {
 fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
     let fleet = OpenFleet::start();
     let mut actors: Vec<Proc> = ["cafeteria", "reception"].iter().map(|s| fleet.actor(s, 0)).collect();
-    let spec = LearnerSpec {
-        out: fleet.dir.path().join("learner"),
-        episodes: 1,
-        episode_steps: 60,
-        frame_size: TEST_FRAME_SIZE,
-        minibuffer: 60,
-        replays: 1,
-        config: None,
-        resume: false,
-        extra: vec![],
-    };
+    let spec = small_learner(fleet.dir.path().join("learner"), 1);
     let logs = fleet.dir.path().join("logs");
     let mut learner = fleet.cmd.start(&fleet.bins, "hri-learner", "learner-1", &fleet.cmd.learner(&spec), None, &logs);
     let first = learner.as_mut().unwrap().wait_timeout(Duration::from_secs(300)).unwrap();

@@ -112,6 +112,22 @@ pub fn small_fleet(
     }
 }
 
+/// The small learner the multi-process tests run: `episodes` learning
+/// phases, each after 60 new steps, one minibuffer of 60, 100x100 frames.
+pub fn small_learner(out: std::path::PathBuf, episodes: u64) -> hri_broker::fleet::LearnerSpec {
+    hri_broker::fleet::LearnerSpec {
+        out,
+        episodes,
+        episode_steps: 60,
+        frame_size: TEST_FRAME_SIZE,
+        minibuffer: 60,
+        replays: 1,
+        config: None,
+        resume: false,
+        extra: vec![],
+    }
+}
+
 /// A step message of random-policy shape with blank frames (one gray byte
 /// set from `seq`, so consecutive steps differ), for the test tools.
 pub fn blank_step_message(

@@ -298,13 +298,15 @@ fn run(cli: Cli) -> Result<()> {
             let key = weights_key
                 .map(|p| WeightsKey::load(&p).with_context(|| format!("--weights-key {}", p.display())))
                 .transpose()?;
-            // A robot's environment needs the session; the others are made (and checked) first.
-            let local = if env.env == EnvKind::Robot { None } else { Some(environment(&env)?) };
+            // A robot's environment needs the session: its settings are
+            // checked now, the others are made (and checked) now.
+            let (local, robot_io) = if env.env == EnvKind::Robot {
+                (None, Some(robot_settings(&env, &robot)?))
+            } else {
+                (Some(environment(&env)?), None)
+            };
             if !steps_per_second.is_finite() || steps_per_second < 0.0 {
                 bail!("--steps-per-second must be >= 0, got {steps_per_second}");
-            }
-            if env.env == EnvKind::Robot {
-                robot_settings(&env, &robot)?;
             }
             let stop = Arc::new(AtomicBool::new(false));
             let run = |environment| ActorRun {
@@ -329,9 +331,11 @@ fn run(cli: Cli) -> Result<()> {
                     flag.store(true, Ordering::SeqCst);
                 };
                 let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect }).await?;
-                let (environment, description) = match local {
-                    Some(made) => made,
-                    None => robot_environment(&env, &robot, session.clone(), stop.clone())?,
+                let (environment, description) = match (local, robot_io) {
+                    (Some(made), _) => made,
+                    (None, settings) => {
+                        robot_environment(&env, settings.expect("checked above"), session.clone(), stop.clone())?
+                    }
                 };
                 tracing::info!(env = %description, "actor starting");
                 let summary =
@@ -435,11 +439,11 @@ fn robot_settings(args: &EnvArgs, robot: &RobotId) -> Result<RobotSettings> {
 
 fn robot_environment(
     args: &EnvArgs,
-    robot: &RobotId,
+    settings: RobotSettings,
     session: zenoh::Session,
     stop: Arc<AtomicBool>,
 ) -> Result<(Box<dyn Environment + Send>, String)> {
-    let settings = robot_settings(args, robot)?;
+    let robot = &settings.robot;
     let detector: Box<dyn EventDetector> = match args.detector {
         DetectorKind::Driver => Box::new(DriverDetections),
         DetectorKind::Opencv => Box::new(OpenCvDetector::start(&args.detector_python)?),

@@ -192,7 +192,7 @@ class FakeVideo(VideoService):
 
     def capture(self, frames: int) -> Capture:
         if self.state.frames is None:
-            self.state.on_command(Command(0, 1, "observe", None, frames, 0, 0, 0, False))
+            raise RuntimeError("the fake robot captures a command's frames: call on_command first (the driver does)")
         gray, depth = self.state.frames
         if gray.shape[1:] != (CAMERA[1], CAMERA[0]):
             gray = np.stack([cv2.resize(f, CAMERA, interpolation=cv2.INTER_LINEAR) for f in gray])

@@ -12,8 +12,9 @@
 //! actor is stopped: nothing is recorded of a step the robot did not
 //! answer in full, and no step is skipped. Only a driver whose replies are
 //! refused [`MAX_REFUSALS`] times in a row stops the actor, with the reason:
-//! that is a driver built or set up wrong, not a passing fault. The frames are resized to the model's side here, so a driver
-//! sends what its camera gives.
+//! that is a driver built or set up wrong, not a passing fault. The frames
+//! are resized to the model's side here, so a driver sends what its camera
+//! gives.
 
 pub mod detector;
 pub mod protocol;
