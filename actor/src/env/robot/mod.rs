@@ -256,17 +256,14 @@ impl RobotEnvironment {
             .map_err(|e| EnvError::Protocol(format!("could not send a command on {}: {e}", self.key)))?;
         let mut outcome = None;
         while let Ok(reply) = replies.recv() {
-            if outcome.is_some() {
-                self.counts.extra += 1;
-                continue;
-            }
-            outcome = Some(match reply.result() {
+            let this = match reply.result() {
                 Ok(sample) => FrameBundle::parse(&sample.payload().to_bytes(), command).map_err(Failure::Refused),
                 Err(err) => {
                     let bytes = err.payload().to_bytes();
-                    // Zenoh (the session, or a router on the way) ends a query
-                    // that timed out with its own error reply, "Timeout"; a
-                    // driver's error replies are JSON.
+                    // Zenoh ends a query that timed out with its own error
+                    // reply, "Timeout": the session does, and so may a router
+                    // on the way (so there can be two of them); a driver's
+                    // error replies are JSON.
                     if &bytes[..] == b"Timeout" {
                         Err(Failure::Unanswered)
                     } else {
@@ -277,9 +274,15 @@ impl RobotEnvironment {
                         Err(Failure::DriverError(text))
                     }
                 }
-            });
+            };
             // The first reply decides; the query ends when every driver on
-            // the key is done (at once for one) or at the timeout.
+            // the key is done (at once for one) or at the timeout. A second
+            // answer from a driver is counted; Zenoh's own time-outs are not.
+            match (&outcome, &this) {
+                (None, _) => outcome = Some(this),
+                (Some(_), Err(Failure::Unanswered)) => {}
+                (Some(_), _) => self.counts.extra += 1,
+            }
         }
         Ok(outcome.unwrap_or(Err(Failure::Unanswered)))
     }
