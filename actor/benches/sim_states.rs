@@ -3,7 +3,7 @@
 //! next state) and the rendering alone, per preset, at 198x198 and 100x100.
 //!
 //! `cargo bench -p hri-actor --bench sim_states [-- STEPS]`; the target is
-//! at least 200 states per second at 198x198 (DESIGN 8).
+//! at least 200 states per second at 198x198 (docs/design.md §8).
 
 use hri_actor::env::Environment;
 use hri_actor::sim::render::Renderer;

@@ -3,18 +3,18 @@
 //! zenohd` takes ~26 min on 2 cores). `zenohd -c FILE` with the same file
 //! does the same job where it is installed.
 
+use crate::profiles::ConfigSource;
 use crate::session::{open, Endpoints, SessionError};
-use std::path::Path;
 use tracing::info;
 
 /// Runs a router until ctrl-c or SIGTERM.
-pub async fn run_router(config: &Path, endpoints: &Endpoints) -> Result<(), SessionError> {
+pub async fn run_router(config: &ConfigSource, endpoints: &Endpoints) -> Result<(), SessionError> {
     // Before anything else, so a stop request that comes early is not lost.
     let shutdown = wait_for_shutdown();
     let mode = crate::session::load_config(config, endpoints)?.get_json("mode").unwrap_or_default();
     if mode.trim() != "\"router\"" {
         return Err(SessionError::Config {
-            path: config.display().to_string(),
+            path: config.shown(),
             reason: format!("mode is {mode}, a router config needs mode: \"router\""),
         });
     }
@@ -24,7 +24,7 @@ pub async fn run_router(config: &Path, endpoints: &Endpoints) -> Result<(), Sess
         .declare_token(hri_keys_alive_router(&session))
         .await
         .map_err(|e| SessionError::Open(e.to_string()))?;
-    info!(zid = %session.zid(), config = %config.display(), "router up");
+    info!(zid = %session.zid(), config = %config.shown(), "router up");
     shutdown.await;
     info!("router shutting down");
     session.close().await.map_err(|e| SessionError::Open(e.to_string()))

@@ -12,6 +12,7 @@
 //!   the config file's folder. Zenoh itself would read them relative to the
 //!   working directory.
 
+use crate::profiles::ConfigSource;
 use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
@@ -64,19 +65,21 @@ pub fn read_credentials(path: &Path) -> Result<(String, String), SessionError> {
     }
 }
 
-/// Applies secrets to `config`, read from `path`: relative file paths
-/// resolved against `secrets` (else the config's folder), the user and
-/// password from the `credentials` file.
+/// Applies secrets to `config`, read from `source`: relative file paths
+/// resolved against `secrets` (else the config file's folder, or the working
+/// directory for an embedded config), the user and password from the
+/// `credentials` file.
 fn apply_secrets(
     config: &mut zenoh::Config,
-    path: &Path,
+    source: &ConfigSource,
     secrets: Option<&Path>,
     credentials: Option<&Path>,
 ) -> Result<(), SessionError> {
-    let shown = path.display().to_string();
-    let base = match secrets {
-        Some(dir) => dir.to_path_buf(),
-        None => path.parent().map(Path::to_path_buf).unwrap_or_default(),
+    let shown = source.shown();
+    let base = match (secrets, source) {
+        (Some(dir), _) => dir.to_path_buf(),
+        (None, ConfigSource::File(path)) => path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        (None, ConfigSource::Embedded(_)) => std::path::PathBuf::new(),
     };
     for key in PATH_KEYS {
         let Ok(json) = config.get_json(key) else { continue };
@@ -109,25 +112,30 @@ pub struct Endpoints {
     pub connect: Vec<String>,
 }
 
-/// Reads `path` and applies the overrides and the secrets the environment
-/// names. Refuses a config that would multicast, whatever the file says.
-pub fn load_config(path: &Path, endpoints: &Endpoints) -> Result<zenoh::Config, SessionError> {
+/// Reads `source` (a file, or an embedded default) and applies the
+/// overrides and the secrets the environment names. Refuses a config that
+/// would multicast, whatever the file says.
+pub fn load_config(source: impl Into<ConfigSource>, endpoints: &Endpoints) -> Result<zenoh::Config, SessionError> {
     let secrets = std::env::var_os(SECRETS_ENV).map(std::path::PathBuf::from);
     let credentials = std::env::var_os(CREDENTIALS_ENV).map(std::path::PathBuf::from);
-    load_config_with(path, endpoints, secrets.as_deref(), credentials.as_deref())
+    load_config_with(source, endpoints, secrets.as_deref(), credentials.as_deref())
 }
 
 /// [`load_config`] with the secrets folder and credentials file given, not
 /// read from the environment.
 pub fn load_config_with(
-    path: &Path,
+    source: impl Into<ConfigSource>,
     endpoints: &Endpoints,
     secrets: Option<&Path>,
     credentials: Option<&Path>,
 ) -> Result<zenoh::Config, SessionError> {
-    let shown = path.display().to_string();
-    let mut config = zenoh::Config::from_file(path)
-        .map_err(|e| SessionError::Config { path: shown.clone(), reason: e.to_string() })?;
+    let source = source.into();
+    let shown = source.shown();
+    let read = match &source {
+        ConfigSource::File(path) => zenoh::Config::from_file(path),
+        ConfigSource::Embedded(file) => zenoh::Config::from_json5(file.text),
+    };
+    let mut config = read.map_err(|e| SessionError::Config { path: shown.clone(), reason: e.to_string() })?;
     for (key, list) in [("listen/endpoints", &endpoints.listen), ("connect/endpoints", &endpoints.connect)] {
         if list.is_empty() {
             continue;
@@ -143,7 +151,7 @@ pub fn load_config_with(
     if multicast.trim() != "false" {
         return Err(SessionError::Multicast(shown));
     }
-    apply_secrets(&mut config, path, secrets, credentials)?;
+    apply_secrets(&mut config, &source, secrets, credentials)?;
     Ok(config)
 }
 
@@ -154,9 +162,9 @@ fn serde_json_list(items: &[String]) -> String {
     format!("[{}]", quoted.join(","))
 }
 
-/// Opens a session with the config at `path` and the overrides.
-pub async fn open(path: &Path, endpoints: &Endpoints) -> Result<zenoh::Session, SessionError> {
-    let config = load_config(path, endpoints)?;
+/// Opens a session with the config of `source` and the overrides.
+pub async fn open(source: impl Into<ConfigSource>, endpoints: &Endpoints) -> Result<zenoh::Session, SessionError> {
+    let config = load_config(source, endpoints)?;
     zenoh::open(config).await.map_err(|e| SessionError::Open(e.to_string()))
 }
 
@@ -200,7 +208,7 @@ mod tests {
             use std::os::unix::fs::PermissionsExt;
             std::fs::set_permissions(&creds, std::fs::Permissions::from_mode(0o600)).unwrap();
         }
-        apply_secrets(&mut config, &config_path, Some(dir.path()), Some(&creds)).unwrap();
+        apply_secrets(&mut config, &ConfigSource::File(config_path.clone()), Some(dir.path()), Some(&creds)).unwrap();
         assert_eq!(config.get_json("transport/auth/usrpwd/user").unwrap(), "\"actor-lab-r1\"");
         assert_eq!(config.get_json("transport/auth/usrpwd/password").unwrap(), "\"s3cret:with-colon\"");
         let ca = config.get_json("transport/link/tls/root_ca_certificate").unwrap();
@@ -216,6 +224,14 @@ mod tests {
         }
         std::fs::write(&creds, "no-colon\n").unwrap();
         assert!(read_credentials(&creds).unwrap_err().to_string().contains("user:password"));
+    }
+
+    #[test]
+    fn every_embedded_default_loads_with_multicast_off() {
+        for file in crate::profiles::LOCAL {
+            let config = load_config(ConfigSource::Embedded(file), &Endpoints::default()).unwrap();
+            assert_eq!(config.get_json("scouting/multicast/enabled").unwrap(), "false", "{}", file.name);
+        }
     }
 
     #[test]

@@ -8,11 +8,13 @@
 //! - [`reward`]: the reward function g (strict / neutral / kind / custom tables)
 //!   and the direct reward of the Qnet_d baseline.
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
+//! - [`durable`]: the one atomic, durable file write every saved state goes through.
 //! - [`fleet`]: the fleet's key space, wire format and messages (no sockets).
 //! - [`telemetry`]: the `tracing` set-up every binary uses.
 
 pub mod confusion;
 pub mod dataset;
+pub mod durable;
 pub mod fleet;
 pub mod interaction;
 pub mod model;

@@ -212,39 +212,66 @@ fn a_run_state_folder_resumes_a_report_whose_folder_was_lost() {
     let dir = tempfile::tempdir().unwrap();
     let (out, state) = (dir.path().join("report"), dir.path().join("state"));
     let profile_path = dir.path().join("tiny.toml");
-    let mut p = tiny_profile(2, 3, true);
+    let mut p = tiny_profile(3, 3, true);
     std::fs::write(&profile_path, p.to_toml()).unwrap();
     let args = with_state(&profile_path, &out, &state);
-    ok(&report(&args));
+    // A first session trains and evaluates Qnet_im only.
+    let first_session: Vec<&str> = args[..6].iter().copied().chain(["--models", "qnet_im"]).collect();
+    ok(&report(&first_session));
     let first = read_results(&out);
     let size = |d: &Path| walkdir(d).iter().map(|f| f.metadata().unwrap().len()).sum::<u64>();
     assert!(size(&state) < size(&out.join("models")), "the state keeps less than the checkpoints");
-
-    // The machine is gone: only the state folder is left. One episode more
-    // trains only that episode, and the evaluation of every episode still runs.
-    std::fs::remove_dir_all(&out).unwrap();
-    p.episodes = 3;
-    std::fs::write(&profile_path, p.to_toml()).unwrap();
-    let stderr = ok(&report(&args));
-    assert!(stderr.contains("run state restored") && stderr.contains("episodes_done=2"), "{stderr}");
-    let second = read_results(&out);
-    for (a, b) in first.seeds[0].models.iter().zip(&second.seeds[0].models) {
-        assert_eq!(b.history.len(), 3, "{}", b.model);
-        assert_eq!(a.history[..2], b.history[..2], "{}: the first episodes are kept, not retrained", b.model);
+    // The state holds Qnet_im's newest checkpoint only: of earlier episodes,
+    // the tapes with their Pnets (later models replay them; measured, but
+    // kept whole for that) and the Qnets' digests (their live runs measured).
+    let ckpt = |e: u64| state.join(format!("models/qnet_im/seed-3/checkpoints/episode-{e:04}"));
+    for e in 1..=2 {
+        let mut names: Vec<String> = std::fs::read_dir(ckpt(e))
+            .unwrap()
+            .map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["pnet-tape.bin", "pnet.safetensors", "qnet.safetensors.sha256"], "episode {e}");
     }
-    let im = second.seeds[0].model("qnet_im").unwrap();
-    assert_eq!((im.pnet_test_per_episode.len(), im.live_reward_per_episode.len()), (3, 3));
-    assert_eq!(im.pnet_test_per_episode[..2], first.seeds[0].model("qnet_im").unwrap().pnet_test_per_episode[..]);
-    // strict still replays Qnet_im's tapes of the restored episodes' successor.
+    assert!(ckpt(3).join("optimiser.safetensors").exists() && ckpt(3).join("qnet.safetensors").exists());
+
+    // The machine is gone: only the state folder is left. The next session
+    // trains the other models; Qnet_im is not trained again, and its
+    // per-episode figures come from their records, with its earlier Qnets gone.
+    std::fs::remove_dir_all(&out).unwrap();
+    let stderr = ok(&report(&args));
+    assert!(stderr.contains("run state restored") && stderr.contains("episodes_done=3"), "{stderr}");
+    assert!(stderr.contains("evaluation result taken from its record"), "{stderr}");
+    assert!(!out.join("models/qnet_im/seed-3/checkpoints/episode-0001/qnet.safetensors").exists());
+    let second = read_results(&out);
+    let (im1, im2) = (first.seeds[0].model("qnet_im").unwrap(), second.seeds[0].model("qnet_im").unwrap());
+    assert_eq!(im2.history, im1.history, "Qnet_im is not retrained");
+    assert_eq!((im2.pnet_test_per_episode.len(), im2.live_reward_per_episode.len()), (3, 3));
+    assert_eq!(im2.pnet_test_per_episode, im1.pnet_test_per_episode);
+    assert_eq!(im2.live_reward_per_episode, im1.live_reward_per_episode);
+    let qnet_d = second.seeds[0].model("qnet_d").unwrap();
+    assert_eq!((qnet_d.history.len(), qnet_d.live_reward_per_episode.len()), (3, 3));
+    // strict replays Qnet_im's tapes, restored from the state.
     let strict = second.seeds[0].model("strict").unwrap();
     assert!(strict.history.iter().all(|h| h.pnet_tape.as_deref() == Some("qnet_im")), "{:?}", strict.history);
+    assert!(stderr.contains("the run is complete"), "the report says the state can go: {stderr}");
 
-    // A state holding another run's files is refused, not mixed in.
+    // A state and a report folder of different runs are refused, not mixed.
     let pnet = final_pnet(&out, "qnet_im", 3, 1);
     std::fs::write(&pnet, b"another run").unwrap();
     let refused = report(&args);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("hold different runs"));
+
+    // Episodes added to a trimmed run: the earlier live runs would need the
+    // Qnets the state no longer holds, and the error says which.
+    std::fs::remove_dir_all(&out).unwrap();
+    p.episodes = 4;
+    std::fs::write(&profile_path, p.to_toml()).unwrap();
+    let longer = report(&args);
+    assert!(!longer.status.success());
+    let stderr = String::from_utf8_lossy(&longer.stderr);
+    assert!(stderr.contains("episode-0001/qnet.safetensors") && stderr.contains("only its digest"), "{stderr}");
 }
 
 #[test]
@@ -257,7 +284,15 @@ fn an_evaluation_stopped_part_way_resumes_from_its_records() {
     ok(&report(&args));
     let first = read_results(&out);
     let records = out.join("evaluation/seed-5");
-    for name in ["qnet_im", "qnet_d", "strict", "random", "qnet_im-episode-0001", "qnet_d-episode-0001"] {
+    for name in [
+        "qnet_im",
+        "qnet_d",
+        "strict",
+        "random",
+        "qnet_im-episode-0001-pnet",
+        "qnet_im-episode-0001-live",
+        "qnet_d-episode-0001-live",
+    ] {
         let file = format!("{name}.json");
         let record = std::fs::read(records.join(&file)).unwrap_or_else(|e| panic!("no record {file}: {e}"));
         assert_eq!(record, std::fs::read(state.join("evaluation/seed-5").join(&file)).unwrap(), "{file} in the state");
@@ -265,7 +300,7 @@ fn an_evaluation_stopped_part_way_resumes_from_its_records() {
 
     // Stopped after strict's and Qnet_im's records were written: the rest is
     // measured again, and gives what the first run measured.
-    for name in ["qnet_d", "qnet_d-episode-0001", "random"] {
+    for name in ["qnet_d", "qnet_d-episode-0001-live", "random"] {
         std::fs::remove_file(records.join(format!("{name}.json"))).unwrap();
     }
     std::fs::remove_file(out.join("results.json")).unwrap();

@@ -1,4 +1,4 @@
-//! The learning phase's settings, with the paper's values as defaults (DESIGN section 2).
+//! The learning phase's settings, with the paper's values as defaults (docs/design.md §2).
 
 use crate::error::{LearnerError, Result};
 use hri_common::model::{TrunkDims, PAPER_FRAME_SIZE};

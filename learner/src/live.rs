@@ -1,4 +1,4 @@
-//! The fleet's learner (DESIGN 5), episodic mode: waits until the fleet has
+//! The fleet's learner (docs/design.md §5), episodic mode: waits until the fleet has
 //! put a configured number of new steps into the replay service, runs
 //! Algorithm 1's learning phase on minibuffers sampled from it, then
 //! checkpoints and publishes weights version N+1 (Qnet for the actors, Pnet
@@ -31,7 +31,7 @@ use zenoh::Wait;
 /// When the learner runs a learning phase.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LiveMode {
-    /// Algorithm 1 (DESIGN 5): one learning phase per `episode_steps` new
+    /// Algorithm 1 (docs/design.md §5): one learning phase per `episode_steps` new
     /// steps across the fleet; weights published after each.
     Episodic { episode_steps: u64 },
     /// Ape-X style: learning phases back to back, as long as the transitions
@@ -43,7 +43,7 @@ pub enum LiveMode {
 
 #[derive(Debug, Clone)]
 pub struct LiveRun {
-    pub zenoh: PathBuf,
+    pub zenoh: hri_broker::ConfigSource,
     pub endpoints: Endpoints,
     pub shard: String,
     pub out: PathBuf,

@@ -1,5 +1,5 @@
 //! The fleet over Zenoh, for real: a router, the replay service, the learner
-//! and the actors as separate processes on 127.0.0.1 (DESIGN 3-7), started
+//! and the actors as separate processes on 127.0.0.1 (docs/design.md §3-7), started
 //! from the workspace's binaries (`cargo build --workspace --bins`; `cargo
 //! test --workspace` builds them).
 

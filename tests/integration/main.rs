@@ -1,8 +1,11 @@
 //! Integration tests: one binary, one module per theme (ripgrep's layout).
 
+mod durable;
 mod fleet;
+mod installed;
 mod learning;
 mod netns;
 mod resume;
 mod robot;
 mod secure;
+mod versions;

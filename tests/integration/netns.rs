@@ -2,13 +2,15 @@
 //! namespace of its own, joined to the router's host by a veth pair, as a
 //! site is joined to the centre by its link. The link goes down for 60 s,
 //! then carries 5% random packet loss (nftables in the namespace; `netem` is
-//! not available here, `../shared/PITFALLS.md`). The robot must keep its step
+//! not available on this project's machines, `docs/design.md` §11.4). The robot must keep its step
 //! rate throughout, and after recovery the replay service must hold every
 //! step it took, once, content compared.
 //!
-//! Namespaces need root (CI runs as root). Where they cannot be made, the
-//! test prints why and passes without running; where `nft` is missing, the
-//! loss phase is skipped the same way (`.ci/run` installs nftables).
+//! Namespaces need root (CI runs as root). Where the machine forbids them
+//! (no root, or a kernel or sandbox that refuses them) the test skips,
+//! saying why, and the test command's summary counts it: that is the one skip
+//! the suite allows. A missing `ip` or `nft` is something to install, and
+//! fails (`scripts/test-all.sh` installs both where it runs as root).
 
 use hri_broker::fleet::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
 use hri_broker::processes::{free_port, start, start_wrapped, wait_for_port, Binaries};
@@ -38,7 +40,8 @@ fn sh(args: &[&str]) -> Result<(), String> {
 }
 
 /// Whether a failure to make the network says this machine does not allow
-/// it (not root, no CAP_NET_ADMIN, no `ip`), rather than that it went wrong.
+/// it (not root, no CAP_NET_ADMIN, a sandbox without namespaces), rather than
+/// that it went wrong (`ip` itself is checked before).
 fn not_allowed(reason: &str) -> bool {
     ["Operation not permitted", "Permission denied", "No such file or directory", "not found"]
         .iter()
@@ -147,16 +150,20 @@ fn wait_stored(session: &zenoh::Session, seq: u64, timeout: Duration) -> Option<
 
 #[test]
 fn a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_robot() {
+    hri_tests::needs::command("ip", "iproute2");
     let net = match SiteNetwork::create() {
         Ok(net) => net,
         // Only a machine that does not allow it skips; any other failure fails.
         Err(reason) if not_allowed(&reason) => {
-            println!("skipped: this machine does not allow a network namespace with a veth pair ({reason})");
+            hri_tests::needs::skip_forbidden(
+                "netns::a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_robot",
+                &format!("this machine does not allow a network namespace with a veth pair ({reason})"),
+            );
             return;
         }
         Err(reason) => panic!("cannot make the site's network: {reason}"),
     };
-    let nft = sh(&["nft", "--version"]);
+    hri_tests::needs::command("nft", "nftables");
     let bins = Binaries::for_tests();
     let dir = tempfile::tempdir().unwrap();
     let logs = dir.path().join("logs");
@@ -209,20 +216,17 @@ fn a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_
     assert!(stored_up - stored_down <= UPLINK_WINDOW, "steps got through a link that was down");
 
     // Then 5% random loss on the site's packets, both ways.
-    match &nft {
-        Ok(()) => {
-            let before = taken(&outbox, &session);
-            net.loss(LOSS_PERCENT).unwrap();
-            std::thread::sleep(LOSS_FOR);
-            let (taken_lossy, stored_lossy) = (taken(&outbox, &session), counts(&session).unwrap().next_expected);
-            net.no_loss();
-            println!(
-                "{LOSS_PERCENT}% loss for {} s: {} steps taken, the replay service at {stored_lossy} of {taken_lossy} when it ended",
-                LOSS_FOR.as_secs(),
-                taken_lossy - before
-            );
-        }
-        Err(reason) => println!("loss phase skipped: no nftables here ({reason})"),
+    {
+        let before = taken(&outbox, &session);
+        net.loss(LOSS_PERCENT).unwrap();
+        std::thread::sleep(LOSS_FOR);
+        let (taken_lossy, stored_lossy) = (taken(&outbox, &session), counts(&session).unwrap().next_expected);
+        net.no_loss();
+        println!(
+            "{LOSS_PERCENT}% loss for {} s: {} steps taken, the replay service at {stored_lossy} of {taken_lossy} when it ended",
+            LOSS_FOR.as_secs(),
+            taken_lossy - before
+        );
     }
 
     std::thread::sleep(Duration::from_secs(2));

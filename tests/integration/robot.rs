@@ -17,11 +17,6 @@ fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../broker-config/local")
 }
 
-/// The venv's Python with `hri-robot` installed, named by `HRI_ROBOT_PYTHON` (`.ci/run` sets it).
-fn robot_python() -> Option<PathBuf> {
-    std::env::var_os("HRI_ROBOT_PYTHON").map(PathBuf::from)
-}
-
 /// A router and a replay service on a free port, and the robot venv's Python.
 struct Bench {
     python: PathBuf,
@@ -34,12 +29,9 @@ struct Bench {
 }
 
 impl Bench {
-    /// None (the test skips, saying why) where no robot venv is named.
-    fn start() -> Option<Bench> {
-        let Some(python) = robot_python() else {
-            println!("skipped: HRI_ROBOT_PYTHON is not set (pip install ./robot/python into a venv; .ci/run does)");
-            return None;
-        };
+    /// Fails, naming what to install, where there is no robot venv.
+    fn start() -> Bench {
+        let python = hri_tests::needs::robot_python();
         let dir = tempfile::tempdir().unwrap();
         let port = free_port();
         let cmd = Cmdlines::new(configs(), format!("tcp/127.0.0.1:{port}"));
@@ -48,7 +40,7 @@ impl Bench {
         assert!(wait_for_port(&format!("127.0.0.1:{port}"), Duration::from_secs(20)));
         let replay_args = cmd.replay(&dir.path().join("replay"), TEST_FRAME_SIZE);
         let replay = start(&bins, "hri-replay", "replay", &replay_args, &logs).unwrap();
-        Some(Bench { python, dir, port, cmd, bins, logs, _processes: vec![router, replay] })
+        Bench { python, dir, port, cmd, bins, logs, _processes: vec![router, replay] }
     }
 }
 
@@ -139,7 +131,7 @@ fn wait_for_text(robot: &mut KillOnDrop, path: &Path, text: &str, timeout: Durat
 /// once, byte for byte, and the robot ends up acting on the learner's weights.
 #[test]
 fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_loses_nothing() {
-    let Some(bench) = Bench::start() else { return };
+    let bench = Bench::start();
     let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
     let (d, port) = (dir.path(), *port);
     write_toy_dataset(&d.join("dataset"), 150, 30, 4);
@@ -244,7 +236,7 @@ fn a_fake_python_robot_trains_through_the_fleet_and_a_robot_killed_mid_step_lose
 /// finds eye contact and smile on exactly the astronaut's steps.
 #[test]
 fn the_actors_own_detector_finds_eye_contact_and_smile_where_the_photographs_show_them() {
-    let Some(bench) = Bench::start() else { return };
+    let bench = Bench::start();
     let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
     let (d, port) = (dir.path(), *port);
     let (mut robot, robot_out) =
@@ -273,7 +265,7 @@ fn the_actors_own_detector_finds_eye_contact_and_smile_where_the_photographs_sho
 /// rather than loop forever.
 #[test]
 fn an_actor_stops_with_the_reason_when_every_reply_of_its_driver_is_refused() {
-    let Some(bench) = Bench::start() else { return };
+    let bench = Bench::start();
     let Bench { python, dir, port, cmd, bins, logs, .. } = &bench;
     let (d, port) = (dir.path(), *port);
     let (mut robot, robot_out) = start_fake_robot(

@@ -313,12 +313,6 @@ impl Drop for KillOnDrop {
     }
 }
 
-/// The Python with eclipse-zenoh that `.ci/run` installs
-/// (`scripts/setup-python-zenoh.sh`), named by `HRI_ZENOH_PYTHON`.
-fn python_with_zenoh() -> Option<PathBuf> {
-    std::env::var_os("HRI_ZENOH_PYTHON").map(PathBuf::from)
-}
-
 /// How many replies a query on `key` gets in `timeout`.
 fn replies(session: &zenoh::Session, key: &str, timeout: Duration) -> usize {
     let got = session.get(key).timeout(timeout).wait().unwrap();
@@ -394,10 +388,7 @@ fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
 /// gets nothing.
 #[test]
 fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
-    let Some(python) = std::env::var_os("HRI_ROBOT_PYTHON").map(PathBuf::from) else {
-        println!("skipped: HRI_ROBOT_PYTHON is not set (pip install ./robot/python into a venv; .ci/run does)");
-        return;
-    };
+    let python = hri_tests::needs::robot_python();
     let router = SecureRouter::start();
     let user = "robot-cafeteria-pepper-1";
     let out = router.dir.path().join("driver.out");
@@ -460,12 +451,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
 /// every attack is checked where it would arrive.
 #[test]
 fn a_foreign_python_client_fails_every_attack_on_the_secure_router() {
-    let Some(python) = python_with_zenoh() else {
-        println!(
-            "skipped: HRI_ZENOH_PYTHON is not set (eval \"$(bash scripts/setup-python-zenoh.sh --env)\"; .ci/run does)"
-        );
-        return;
-    };
+    let python = hri_tests::needs::zenoh_python();
     let router = SecureRouter::start();
     let replay = router.login("replay.json5", "replay");
     let learner = router.login("learner.json5", "learner");

@@ -15,6 +15,12 @@ use hri_common::{Action, State, Step, NUM_EVENTS};
 use hri_learner::TrainConfig;
 use rand::SeedableRng;
 
+/// The message `hri-outbox-writer` stores under `seq`: different for every
+/// seq and long enough that a torn write shows.
+pub fn outbox_test_step(seq: u64) -> Vec<u8> {
+    format!("step {seq:06};").repeat(64).into_bytes()
+}
+
 /// The smallest frame size the paper's network takes: keeps training tests fast.
 pub const TEST_FRAME_SIZE: usize = 100;
 
@@ -153,5 +159,73 @@ pub fn blank_step_message(
         events: [false; 3],
         terminal: false,
         timestamp_ms: 0,
+    }
+}
+
+/// What a test needs from outside cargo, found or failed with what to install.
+/// `scripts/test-all.sh` (the README's test command) installs all of it; a
+/// test never passes by skipping over something missing. The one exception,
+/// [`needs::skip_forbidden`], is a machine that forbids what a test must do
+/// (network namespaces), and it is counted in the test command's summary.
+pub mod needs {
+    use std::path::PathBuf;
+
+    /// The environment variable naming the file where skips are counted.
+    pub const SKIP_LOG_ENV: &str = "HRI_SKIP_LOG";
+
+    /// A venv's Python: `$var`, else the test command's cached venv
+    /// `~/.cache/hri-fleet/{venv}`; a test without it fails, naming the fix.
+    fn venv_python(var: &str, venv: &str, what: &str) -> PathBuf {
+        if let Some(python) = std::env::var_os(var).map(PathBuf::from) {
+            assert!(python.is_file(), "{var}={} is not a file: {what}", python.display());
+            return python;
+        }
+        let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_default();
+        let cached = home.join(".cache/hri-fleet").join(venv).join("bin/python");
+        assert!(
+            cached.is_file(),
+            "this test needs {what}: {var} is not set and {} does not exist. Run `bash scripts/test-all.sh` \
+             once (it installs it there), or set {var} to such a venv's python",
+            cached.display()
+        );
+        cached
+    }
+
+    /// The Python of a venv with `hri-robot` (robot/python) installed.
+    pub fn robot_python() -> PathBuf {
+        venv_python(
+            "HRI_ROBOT_PYTHON",
+            "robot-venv",
+            "a venv with robot/python installed (pip install './robot/python[test]')",
+        )
+    }
+
+    /// The Python of a venv with eclipse-zenoh from PyPI (`scripts/setup-python-zenoh.sh`).
+    pub fn zenoh_python() -> PathBuf {
+        venv_python("HRI_ZENOH_PYTHON", "zenoh-venv", "a venv with eclipse-zenoh (bash scripts/setup-python-zenoh.sh)")
+    }
+
+    /// A command on PATH, else the test fails naming the Debian package to install.
+    pub fn command(name: &str, debian_package: &str) {
+        let found = std::process::Command::new("sh")
+            .args(["-c", &format!("command -v {name}")])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        assert!(
+            found,
+            "this test needs `{name}`: apt-get install {debian_package} (scripts/test-all.sh does, as root)"
+        );
+    }
+
+    /// Records that `test` skipped because the machine forbids what it does:
+    /// printed, and counted by the test command through `HRI_SKIP_LOG`.
+    pub fn skip_forbidden(test: &str, reason: &str) {
+        println!("SKIP {test}: {reason}");
+        eprintln!("SKIP {test}: {reason}");
+        if let Some(log) = std::env::var_os(SKIP_LOG_ENV) {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&log).expect("the skip log opens");
+            writeln!(f, "{test}: {reason}").expect("the skip log takes a line");
+        }
     }
 }

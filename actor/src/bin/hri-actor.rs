@@ -163,9 +163,9 @@ enum Command {
         /// The outbox folder (kept across restarts: what it holds is sent first).
         #[arg(long)]
         outbox: PathBuf,
-        /// Zenoh client config.
-        #[arg(long, default_value = "broker-config/local/actor.json5")]
-        zenoh: PathBuf,
+        /// Zenoh client config [default: the local profile's actor.json5, embedded].
+        #[arg(long)]
+        zenoh: Option<PathBuf>,
         /// Connect to this router instead of the config's (repeatable).
         #[arg(long)]
         connect: Vec<String>,
@@ -330,6 +330,7 @@ fn run(cli: Cli) -> Result<()> {
                     // A robot's command being sent again gives up too.
                     flag.store(true, Ordering::SeqCst);
                 };
+                let zenoh = hri_broker::ConfigSource::given_or_local(zenoh, "actor.json5");
                 let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect }).await?;
                 let (environment, description) = match (local, robot_io) {
                     (Some(made), _) => made,

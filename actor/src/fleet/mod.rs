@@ -1,4 +1,4 @@
-//! The actor's side of the fleet (DESIGN 6): the epsilon schedule, the
+//! The actor's side of the fleet (docs/design.md §6): the epsilon schedule, the
 //! disk-backed outbox, the uplink that sends it and applies the replay
 //! service's acknowledgements, the weights follower, and the loop that ties
 //! them to an environment.

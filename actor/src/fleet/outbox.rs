@@ -7,8 +7,10 @@
 //!
 //! Layout: `outbox.json` (the outbox's random id, the acknowledged position
 //! and the content chain up to it) and one file per unacknowledged step,
-//! `{seq:012}.step`, holding the encoded step message. Files are written to a
-//! temporary name, synced, then renamed.
+//! `{seq:012}.step`, holding the encoded step message. Every file goes through
+//! [`hri_common::durable::write_file`] (temporary name, fsync, rename, fsync of
+//! the folder); a write a crash cut short leaves only a temporary file, removed
+//! when the outbox is opened again.
 //!
 //! The outbox keeps the content chain ([`StepChain`]) over every step it ever
 //! held, so what the replay service stored can be compared with what this
@@ -19,8 +21,7 @@ use hri_common::fleet::StepChain;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{self, Write};
+use std::io;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
@@ -76,6 +77,8 @@ impl Outbox {
     /// Opens the outbox in `dir`, creating it (with a fresh random id) if needed.
     pub fn open(dir: &Path) -> Result<Outbox, OutboxError> {
         std::fs::create_dir_all(dir).map_err(err(dir))?;
+        hri_common::durable::remove_stale_temporaries(dir)
+            .map_err(|e| OutboxError { path: e.path.display().to_string(), source: e.into() })?;
         let state_path = dir.join("outbox.json");
         let state = match std::fs::read(&state_path) {
             Ok(bytes) => serde_json::from_slice(&bytes)
@@ -217,13 +220,12 @@ impl Outbox {
     }
 }
 
-/// Writes `bytes` to `path` through a synced temporary file and a rename.
+/// Writes `bytes` to `path` with the project's one durable write
+/// ([`hri_common::durable::write_file`]): the outbox holds the only copy of
+/// unacknowledged steps, so its renames must survive a power cut too.
 fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), OutboxError> {
-    let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(err(&tmp))?;
-    f.write_all(bytes).map_err(err(&tmp))?;
-    f.sync_data().map_err(err(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(err(path))
+    hri_common::durable::write_file(path, bytes)
+        .map_err(|e| OutboxError { path: e.path.display().to_string(), source: e.into() })
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! The calibration targets (DESIGN 8): what the paper and the author's public
+//! The calibration targets (docs/design.md §8): what the paper and the author's public
 //! log measured of the real place, which the simulator must match on
 //! random-policy data before any model is trained on it.
 //!

@@ -1,4 +1,4 @@
-//! The human evaluators' judgement (paper 5.3 and 6.2, DESIGN 8): for a state,
+//! The human evaluators' judgement (paper 5.3 and 6.2, docs/design.md §8): for a state,
 //! the action people judged appropriate. The paper's evaluators watched the 8
 //! frames; this reads what those frames show, from the hidden state: who is
 //! in view at the last frame, where they stand, what they are doing, whether

@@ -1,4 +1,4 @@
-//! The simulated public place (DESIGN 8): the environment the fleet is
+//! The simulated public place (docs/design.md §8): the environment the fleet is
 //! developed, tested and evaluated on, since the paper's 14 days of real
 //! interactions are not public.
 //!

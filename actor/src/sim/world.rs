@@ -13,7 +13,7 @@ use hri_common::{Action, FRAMES_PER_STATE};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// One frame per second, a state's 8 frames per step (DESIGN 8).
+/// One frame per second, a state's 8 frames per step (docs/design.md §8).
 pub const SECONDS_PER_STEP: usize = FRAMES_PER_STATE;
 
 /// A counter for something that lasts `s` seconds from the step's first

@@ -1,12 +1,15 @@
 //! `hri-fleet`: the main job. A whole fleet on this machine as separate
 //! processes (router, replay service, learner, three simulated robots at
 //! three sites and one replay-fed robot), a few episodes of training, and a
-//! report. Needs the workspace's binaries: `cargo build --workspace --bins`.
+//! report. Needs the workspace's binaries beside it (`cargo build --workspace
+//! --bins`, or `cargo install` of the crates); the configs are embedded, so it
+//! runs from any folder.
 
 use anyhow::{bail, Result};
 use clap::Parser;
 use hri_broker::fleet::{run_fleet, FleetOptions};
 use hri_broker::processes::Binaries;
+use hri_broker::profiles;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -17,7 +20,8 @@ struct Cli {
     /// when it holds an earlier hri-fleet run.
     #[arg(long, default_value = "runs/fleet")]
     out: PathBuf,
-    /// The Zenoh configs (default: broker-config/local, or broker-config/secure with --secure).
+    /// A folder of Zenoh configs [default: the local profile, or the secure
+    /// one with --secure, embedded in this binary and written to OUT/configs].
     #[arg(long)]
     configs: Option<PathBuf>,
     /// Run on the secure profile: TLS with client certificates, a password
@@ -40,9 +44,10 @@ struct Cli {
     minibuffer: usize,
     #[arg(long, default_value_t = 3)]
     replays: usize,
-    /// Learner settings (TOML); the default raises the learning rates so learning shows in a few episodes.
-    #[arg(long, default_value = "learner/configs/toy-fast.toml")]
-    learner_config: PathBuf,
+    /// Learner settings (TOML) [default: learner/configs/toy-fast.toml,
+    /// embedded], which raises the learning rates so learning shows in a few episodes.
+    #[arg(long)]
+    learner_config: Option<PathBuf>,
     /// Each robot's pace.
     #[arg(long, default_value_t = 10.0)]
     steps_per_second: f64,
@@ -70,18 +75,32 @@ fn main() -> Result<()> {
     }
     std::fs::create_dir_all(&cli.out)?;
     std::fs::write(cli.out.join(MARKER), b"written by hri-fleet\n")?;
+    let configs = match cli.configs {
+        Some(dir) => dir,
+        None => profiles::write_profile(
+            if cli.secure { profiles::SECURE } else { profiles::LOCAL },
+            &cli.out.join("configs"),
+        )?,
+    };
+    let learner_config = match cli.learner_config {
+        Some(file) => file,
+        None => {
+            let file = cli.out.join("configs").join("toy-fast.toml");
+            std::fs::create_dir_all(cli.out.join("configs"))?;
+            std::fs::write(&file, profiles::TOY_FAST_LEARNER)?;
+            file
+        }
+    };
     let options = FleetOptions {
         out: cli.out,
-        configs: cli
-            .configs
-            .unwrap_or_else(|| PathBuf::from(if cli.secure { "broker-config/secure" } else { "broker-config/local" })),
+        configs,
         port: cli.port,
         frame_size: cli.frame_size,
         episodes: cli.episodes,
         episode_steps: cli.episode_steps,
         minibuffer: cli.minibuffer,
         replays: cli.replays,
-        learner_config: Some(cli.learner_config),
+        learner_config: Some(learner_config),
         steps_per_second: cli.steps_per_second,
         sites: [("cafeteria", "cafeteria"), ("reception", "reception"), ("common-room", "common-room")]
             .iter()

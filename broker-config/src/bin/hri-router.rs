@@ -13,9 +13,10 @@ use std::path::PathBuf;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-    /// A router config, e.g. broker-config/local/router.json5.
-    #[arg(long, default_value = "broker-config/local/router.json5")]
-    config: PathBuf,
+    /// A router config, e.g. broker-config/secure/router.json5 [default: the
+    /// local profile's router.json5, embedded in this binary].
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// Listen on these endpoints instead of the config's (repeatable), e.g. tcp/127.0.0.1:7447.
     #[arg(long)]
     listen: Vec<String>,
@@ -61,6 +62,7 @@ async fn main() -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&section)?);
         return Ok(());
     }
-    run_router(&cli.config, &Endpoints { listen: cli.listen, connect: cli.connect }).await?;
+    let config = hri_broker::ConfigSource::given_or_local(cli.config, "router.json5");
+    run_router(&config, &Endpoints { listen: cli.listen, connect: cli.connect }).await?;
     Ok(())
 }

@@ -154,12 +154,10 @@ impl DatasetWriter {
         );
         let mut json = serde_json::to_string_pretty(&manifest).expect("a manifest always serialises");
         json.push('\n');
-        // Written under a temporary name and renamed: a crash mid-write leaves
-        // no manifest rather than a truncated one.
-        let tmp = self.dir.join(format!("{MANIFEST_FILE}.tmp"));
-        fs::write(&tmp, json).map_err(|source| DatasetError::Io { path: tmp.clone(), source })?;
-        let path = self.dir.join(MANIFEST_FILE);
-        fs::rename(&tmp, &path).map_err(|source| DatasetError::Io { path, source })?;
+        // The manifest marks the folder complete, so it is written last and
+        // durably: a crash leaves no manifest rather than a truncated one.
+        crate::durable::write_file(&self.dir.join(MANIFEST_FILE), json.as_bytes())
+            .map_err(|e| DatasetError::Io { path: e.path.clone(), source: e.into() })?;
         tracing::debug!(dir = %self.dir.display(), steps = self.steps, episodes = self.episodes, "dataset written");
         Ok(manifest)
     }
@@ -282,7 +280,7 @@ mod tests {
         let json: serde_json::Value =
             serde_json::from_str(&fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
         assert_eq!(json["steps"], 3);
-        assert!(!dir.join("manifest.json.tmp").exists());
+        assert!(!dir.join(format!("manifest.json{}", crate::durable::TMP_SUFFIX)).exists());
     }
 
     #[test]

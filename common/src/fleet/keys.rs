@@ -1,4 +1,4 @@
-//! Every Zenoh key expression of the fleet, in one place (DESIGN 3).
+//! Every Zenoh key expression of the fleet, in one place (docs/design.md §3).
 //!
 //! The key space is versioned (`hri/v1/...`), so a second schema can run
 //! beside the first, and sites, robots and shards are path segments, so a

@@ -1,4 +1,4 @@
-//! The fleet's messages (DESIGN 3-4). Each has a `to_bytes` and a
+//! The fleet's messages (docs/design.md §3-4). Each has a `to_bytes` and a
 //! `from_bytes` that checks the header ([`super::wire`]) and then the
 //! content: frame sizes that match the planes, actions and events in range,
 //! ids that are valid key segments, finite numbers. A message that fails is

@@ -1,4 +1,4 @@
-//! The paper's layer sizes (DESIGN section 2) and the dimensions they give for a frame size.
+//! The paper's layer sizes (docs/design.md §2) and the dimensions they give for a frame size.
 //!
 //! The frame size is a parameter (198 in the paper); FC1's input size is derived
 //! from it. A frame size for which some layer would get an empty input is refused

@@ -3,7 +3,7 @@
 //! Why not candle's `conv2d`: on CPU (candle 0.11) it made the paper's training
 //! step ~30x slower than PyTorch, and its autograd always computes the gradient
 //! of the convolution's input, including the raw frames entering C1, which
-//! nothing needs (PITFALLS.md). This op:
+//! nothing needs (docs/design.md §11.1). This op:
 //!
 //! - lowers each sample to a `[OH*OW, C*KH*KW]` patch matrix in a reused
 //!   per-thread buffer and multiplies it with the `[OC, C*KH*KW]` kernel using

@@ -1,7 +1,7 @@
 //! 2x2 max-pooling with stride 2 (floor mode), with a correct gradient.
 //!
 //! candle 0.11's `max_pool2d` backward scales the gradient of a 2x2 window's
-//! maximum by 1/4 (PITFALLS.md): through the three pools of the paper's trunk
+//! maximum by 1/4 (docs/design.md §11.1): through the three pools of the paper's trunk
 //! the convolution gradients came out 1/4, 1/16 and 1/64 of their true value.
 //! This op routes the whole gradient to the window's maximum, as PyTorch and
 //! torch7 do; on ties the first maximum in row-major order wins (as PyTorch).

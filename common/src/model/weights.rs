@@ -174,26 +174,20 @@ pub fn load_weights(path: &Path) -> Result<(WeightsMeta, TensorMap)> {
     decode_weights(&bytes, &path.display().to_string())
 }
 
-/// Writes through a temporary file, fsync and a rename (then fsyncs the folder),
-/// so neither a crash nor a power cut leaves half a file under `path`.
+/// Writes `bytes` to `path` with the project's one durable write
+/// ([`crate::durable::write_file`]): neither a crash nor a power cut leaves
+/// half a file under `path`.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let io = |source| ModelError::Io { path: path.to_path_buf(), source };
-    let tmp = path.with_extension("tmp");
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(bytes).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(io)?;
-    sync_dir(path.parent().unwrap_or(Path::new(".")))
+    crate::durable::write_file(path, bytes).map_err(durable)
 }
 
-/// Makes a rename or a new entry in `dir` durable.
+/// Makes a rename or a new entry in `dir` durable ([`crate::durable::sync_dir`]).
 pub fn sync_dir(dir: &Path) -> Result<()> {
-    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
-    std::fs::File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(|source| ModelError::Io { path: dir.to_path_buf(), source })
+    crate::durable::sync_dir(dir).map_err(durable)
+}
+
+fn durable(e: crate::durable::DurableError) -> ModelError {
+    ModelError::Io { path: e.path.clone(), source: e.into() }
 }
 
 fn bad(source_name: &str, reason: String) -> ModelError {

@@ -7,8 +7,9 @@
 //! after nine hours of training, often at the end of a session.
 //!
 //! A record names the SHA-256 of everything its result depends on: the
-//! record format, the profile, the test data's folders, the seed, and the
-//! bytes of every weight file the measurement reads. A record whose inputs
+//! record format, the profile (less its number of episodes, which changes no
+//! measurement: the weights measured are hashed), the test data's folders,
+//! the seed, and the SHA-256 of every weight file the measurement reads. A record whose inputs
 //! differ (a model retrained, another profile) is not used: the result is
 //! measured again and the record replaced. Every draw of an evaluation is
 //! seeded, so a result taken from a record is the one measuring it again
@@ -16,7 +17,10 @@
 //! cover: the contents of `--test-data` folders, only their names.
 //!
 //! With `--state`, each record is also written into the state folder as it
-//! is made, so the evaluation resumes on another machine too.
+//! is made, so the evaluation resumes on another machine too. Once a weight
+//! file is measured, [`keep_digest`] writes its SHA-256 beside it
+//! (`FILE.sha256`): the run state then keeps that instead of the file, and a
+//! record is still matched to its inputs where the file itself is gone.
 
 use super::run_state::write_whole;
 use crate::error::{io, EvalError, Result};
@@ -34,7 +38,12 @@ pub const EVALUATION_DIR: &str = "evaluation";
 
 /// Bump when what an evaluation measures changes (the live protocol, a
 /// metric, a result's fields): the older code's records then no longer match.
-const RECORD_FORMAT: u32 = 1;
+/// 2: weight files enter the hash by their SHA-256, and the profile without
+/// its number of episodes.
+const RECORD_FORMAT: u32 = 2;
+
+/// What ends the name of a weight file's digest (see the module docs).
+pub const DIGEST_SUFFIX: &str = ".sha256";
 
 /// One result and what it was measured from.
 #[derive(Serialize, Deserialize)]
@@ -67,7 +76,9 @@ impl EvaluationRecords {
         let seed_dir = |root: &Path| root.join(EVALUATION_DIR).join(format!("seed-{seed}"));
         let mut settings = Sha256::new();
         settings.update(RECORD_FORMAT.to_le_bytes());
-        settings.update(profile.to_toml().as_bytes());
+        // Training longer changes the weights, which are hashed; what a
+        // measurement of given weights gives does not depend on it.
+        settings.update(Profile { episodes: 0, ..profile.clone() }.to_toml().as_bytes());
         for folder in test_data {
             settings.update(folder.to_string_lossy().as_bytes());
             settings.update([0]);
@@ -117,12 +128,60 @@ impl EvaluationRecords {
     fn inputs(&self, weights: &[&Path]) -> Result<String> {
         let mut hash = self.settings.clone();
         for file in weights {
-            let bytes = std::fs::read(file).map_err(io(file))?;
-            hash.update((bytes.len() as u64).to_le_bytes());
-            hash.update(&bytes);
+            hash.update(file_digest(file)?.as_bytes());
         }
-        Ok(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
+        Ok(hex(&hash.finalize()))
     }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Where the digest of `file` is kept.
+pub fn digest_path(file: &Path) -> PathBuf {
+    let mut name = file.file_name().unwrap_or_default().to_os_string();
+    name.push(DIGEST_SUFFIX);
+    file.with_file_name(name)
+}
+
+/// The hex SHA-256 of `file`'s bytes: of the file where it is, else the
+/// digest kept beside it; an error naming it when neither is there.
+pub fn file_digest(file: &Path) -> Result<String> {
+    match std::fs::read(file) {
+        Ok(bytes) => Ok(hex(&Sha256::digest(&bytes))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let kept = digest_path(file);
+            match std::fs::read_to_string(&kept) {
+                Ok(text) => Ok(text.trim().to_string()),
+                Err(_) => Err(EvalError::Config(format!(
+                    "{} is missing and no digest of it was kept ({}): it was never measured here, \
+                     or its run state dropped it after measuring it under other settings; retrain that model",
+                    file.display(),
+                    kept.display()
+                ))),
+            }
+        }
+        Err(e) => Err(io(file)(e)),
+    }
+}
+
+/// Writes `file`'s digest beside it: it has been measured, and the run state
+/// may keep the digest instead of the file.
+pub fn keep_digest(file: &Path) -> Result<()> {
+    let digest = file_digest(file)?;
+    let kept = digest_path(file);
+    if std::fs::read_to_string(&kept).ok().as_deref().map(str::trim) != Some(digest.as_str()) {
+        write_whole(&kept, format!("{digest}\n").as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Whether the digest kept beside `file` is that of `file` as it is now (or
+/// stands for it, where `file` is gone).
+pub fn digest_kept(file: &Path) -> Result<bool> {
+    let Ok(kept) = std::fs::read_to_string(digest_path(file)) else { return Ok(false) };
+    Ok(!file.exists() || file_digest(file)? == kept.trim())
 }
 
 /// A record, `None` when it is missing or unreadable (then it is measured again).
@@ -199,5 +258,30 @@ mod tests {
             .measured("m", &[&dir.path().join("gone.safetensors")], || Ok(3))
             .unwrap_err();
         assert!(err.to_string().contains("gone.safetensors"), "{err}");
+        // More episodes is not another input: the weights are.
+        let longer = Profile { episodes: profile.episodes + 5, ..profile.clone() };
+        assert_eq!(remeasured(EvaluationRecords::new(&out, None, &longer, &[], 1), &[&q]), (false, 2));
+    }
+
+    #[test]
+    fn a_measured_file_whose_digest_is_kept_still_matches_its_record_when_gone() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let (q, p) = weights(dir.path());
+        let records = || EvaluationRecords::new(&out, None, &Profile::quick(), &[], 1);
+        records().measured("m", &[&q, &p], || Ok(7)).unwrap();
+        assert!(!digest_kept(&q).unwrap());
+        keep_digest(&q).unwrap();
+        assert!(digest_kept(&q).unwrap());
+        std::fs::remove_file(&q).unwrap();
+        assert!(digest_kept(&q).unwrap(), "the digest stands for the file that is gone");
+        let taken: i32 = records().measured("m", &[&q, &p], || panic!("measured again")).unwrap();
+        assert_eq!(taken, 7);
+        // A file written again after its digest was kept no longer matches it.
+        std::fs::write(&q, b"retrained").unwrap();
+        assert!(!digest_kept(&q).unwrap());
+        // Gone with no digest: the error says what to do.
+        let err = records().measured("n", &[&p.with_file_name("never.safetensors")], || Ok(1)).unwrap_err();
+        assert!(err.to_string().contains("no digest of it was kept"), "{err}");
     }
 }

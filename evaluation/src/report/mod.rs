@@ -19,6 +19,13 @@
 //! episode, so a long `paper` run can span several sessions. The evaluation
 //! resumes too: a result whose record was measured from the same weights and
 //! settings is taken from it, anything else is measured from the checkpoints.
+//!
+//! What the evaluation reads at every episode (Qnet_im's Pnet on the test
+//! set, the main study's Qnets live) is measured as soon as it can be: the
+//! Pnet right after its episode, a Qnet's live runs once Qnet_im's last Pnet
+//! (their reward) exists. The run state then keeps the measured file's digest
+//! instead of the file, so it holds only the newest checkpoint of each model
+//! besides what later models read ([`run_state`]).
 
 pub mod ceilings;
 pub mod evaluation_record;
@@ -35,7 +42,7 @@ use crate::live::{live_evaluation, LiveTally};
 use crate::nets::{load_pnet, load_qnet};
 use crate::protocol::{models, ModelSpec, Profile};
 use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions, PnetAccuracy};
-use evaluation_record::EvaluationRecords;
+use evaluation_record::{keep_digest, EvaluationRecords};
 use hri_actor::oracle::objectives::agreement;
 use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
 use hri_actor::sim::SceneConfig;
@@ -140,14 +147,16 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let data_seconds = t.elapsed().as_secs_f64();
     info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
 
-    // Training: every model at every seed, resuming what earlier runs left.
+    // Training: every model at every seed, resuming what earlier runs left;
+    // what each episode is evaluated on is measured as it becomes measurable.
     let t = Instant::now();
     let mut train_seconds = std::collections::HashMap::new();
     let mut backend = String::new();
     for &seed in &profile.seeds {
+        let mut ctx = EvalContext::new(run, seed, &scenes, &test_steps, &test_labels);
         for (k, spec) in specs.iter().enumerate() {
             progress.stage(&format!("training {} (seed {seed})", spec.name));
-            let (secs, name) = train_model(run, spec, seed, memory.as_ref(), &specs[..k])?;
+            let (secs, name) = train_model(run, spec, seed, memory.as_ref(), &specs[..k], &mut ctx, &specs)?;
             train_seconds.insert((spec.name.clone(), seed), secs);
             backend = name;
         }
@@ -163,17 +172,10 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let mut sheet_decisions = Vec::new();
     let mut evaluation_measured = 0.0;
     for &seed in &profile.seeds {
-        let reference_file = final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?;
-        let ctx = EvalContext {
-            run,
-            seed,
-            scenes: &scenes,
-            test: &test_steps,
-            labels: &test_labels,
-            reference: load_pnet(&reference_file)?,
-            reference_file,
-            records: EvaluationRecords::new(&run.out, run.state.as_deref(), profile, &run.test_data, seed),
-        };
+        let mut ctx = EvalContext::new(run, seed, &scenes, &test_steps, &test_labels);
+        if !ctx.find_reference()? {
+            final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?;
+        }
         let mut results = Vec::new();
         for spec in &specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
@@ -213,6 +215,13 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let md_path = run.out.join("REPORT.md");
     std::fs::write(&md_path, markdown::render(&results, &figures)).map_err(io(&md_path))?;
     info!(report = %md_path.display(), total_s = format!("{:.0}", results.durations.total), "report written");
+    if let Some(state) = &run.state {
+        info!(
+            state = %state.display(),
+            "the run is complete: what the report shows is in its folder; take the run state out of the tree \
+             (git rm -r), it stays in git history"
+        );
+    }
     Ok(results)
 }
 
@@ -326,6 +335,8 @@ fn train_model(
     seed: u64,
     memory: Option<&InMemoryReplay>,
     before: &[ModelSpec],
+    ctx: &mut EvalContext,
+    all: &[ModelSpec],
 ) -> Result<(f64, String)> {
     let _span = info_span!("train", model = %spec.name, seed).entered();
     let dir = model_dir(&run.out, &spec.name, seed);
@@ -385,8 +396,15 @@ fn train_model(
         if let Some(tape) = tape {
             tape.save(&ckpt)?;
         }
+        // Qnet_im's last Pnet, when it appears, makes every main-study Qnet's
+        // live runs measurable, those of models trained before it too.
+        let had_reference = ctx.reference.is_some();
+        let models = if ctx.find_reference()? && !had_reference { all } else { std::slice::from_ref(spec) };
+        for model in models {
+            ctx.measure_trained_episodes(model)?;
+        }
         if let Some(state) = &run.state {
-            run_state::save(&run.out, state, std::slice::from_ref(spec), &run.profile)?;
+            run_state::save(&run.out, state, models, &run.profile)?;
         }
     }
     // 0 says "nothing to train": the checkpoints were complete.
@@ -428,9 +446,9 @@ struct EvalContext<'a> {
     scenes: &'a [SceneConfig],
     test: &'a [Step],
     labels: &'a [Action],
-    /// Qnet_im's final Pnet: the live runs' reward for every policy.
-    reference: Pnet,
-    reference_file: PathBuf,
+    /// Qnet_im's final Pnet, the live runs' reward for every policy, once it
+    /// is trained ([`EvalContext::find_reference`]).
+    reference: Option<(Pnet, PathBuf)>,
     records: EvaluationRecords,
 }
 
@@ -444,16 +462,104 @@ struct FinalEvaluation {
     fused: Vec<Action>,
 }
 
-/// A model's results after one episode (Table 1, Figure 5), as recorded.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct EpisodeEvaluation {
+/// Refuses to measure `file` again where the run state kept only its digest.
+fn gone_after_measuring(file: &Path) -> Result<()> {
+    if file.exists() || !evaluation_record::digest_path(file).exists() {
+        return Ok(());
+    }
+    Err(EvalError::Config(format!(
+        "{} must be measured again (other settings, or a later Pnet to reward its live runs), but the run \
+         state kept only its digest: a trimmed run cannot be extended; retrain that model (remove its folder)",
+        file.display()
+    )))
+}
+
+/// A model's figures after one episode (Table 1, Figure 5).
+struct EpisodeFigures {
     pnet_test: Option<PnetAccuracy>,
     live_reward: Option<f64>,
 }
 
-impl EvalContext<'_> {
+impl<'a> EvalContext<'a> {
+    fn new(run: &'a ReportRun, seed: u64, scenes: &'a [SceneConfig], test: &'a [Step], labels: &'a [Action]) -> Self {
+        let records = EvaluationRecords::new(&run.out, run.state.as_deref(), &run.profile, &run.test_data, seed);
+        EvalContext { run, seed, scenes, test, labels, reference: None, records }
+    }
+
+    /// Loads Qnet_im's final Pnet if it is trained; whether it is there.
+    fn find_reference(&mut self) -> Result<bool> {
+        if self.reference.is_none() {
+            let dir = model_dir(&self.run.out, "qnet_im", self.seed);
+            if let Ok(file) = final_file(&dir, self.run.profile.episodes, PNET_FILE) {
+                self.reference = Some((load_pnet(&file)?, file));
+            }
+        }
+        Ok(self.reference.is_some())
+    }
+
+    fn reference(&self) -> Result<(&Pnet, &Path)> {
+        self.reference.as_ref().map(|(p, f)| (p, f.as_path())).ok_or_else(|| {
+            EvalError::Config(format!("Qnet_im (seed {}) has no final Pnet: live runs need its reward", self.seed))
+        })
+    }
+
+    /// Measures what `spec` is evaluated on at each trained episode before
+    /// its last, where it can be measured now (see the module docs).
+    fn measure_trained_episodes(&self, spec: &ModelSpec) -> Result<()> {
+        let p = &self.run.profile;
+        if evaluated_every_episode(spec, p).is_empty() {
+            return Ok(());
+        }
+        let dir = model_dir(&self.run.out, &spec.name, self.seed);
+        for episode in (1..p.episodes).take_while(|&e| episode_dir(&dir, e).exists()) {
+            self.episode_figures(spec, episode, self.reference.is_some())?;
+        }
+        Ok(())
+    }
+
+    /// Table 1's Pnet accuracy and Figure 5's live reward of `spec` after
+    /// `episode` (not its last), each where `spec` is evaluated on it; the
+    /// live reward only `with_live`. A file measured keeps its digest, and
+    /// the run state then need not keep the file.
+    fn episode_figures(
+        &self,
+        spec: &ModelSpec,
+        episode: u64,
+        with_live: bool,
+    ) -> Result<(Option<PnetAccuracy>, Option<f64>)> {
+        let every_episode = evaluated_every_episode(spec, &self.run.profile);
+        let ep = episode_dir(&model_dir(&self.run.out, &spec.name, self.seed), episode);
+        let name = format!("{}-episode-{episode:04}", spec.name);
+        let pnet_test = if every_episode.contains(&PNET_FILE) {
+            let file = ep.join(PNET_FILE);
+            let accuracy = self.records.measured(&format!("{name}-pnet"), &[&file], || {
+                gone_after_measuring(&file)?;
+                pnet_accuracy(&load_pnet(&file)?, self.test)
+            })?;
+            keep_digest(&file)?;
+            Some(accuracy)
+        } else {
+            None
+        };
+        let live_reward = if every_episode.contains(&QNET_FILE) && with_live {
+            let file = ep.join(QNET_FILE);
+            let (_, reference_file) = self.reference()?;
+            let reward = self.records.measured(&format!("{name}-live"), &[&file, reference_file], || {
+                gone_after_measuring(&file)?;
+                let (q, v) = load_qnet(&file)?;
+                Ok(LiveTally::sum(&self.live(&mut QnetPolicy::new(q, v, 0.0, self.seed))?).total_reward)
+            })?;
+            keep_digest(&file)?;
+            Some(reward)
+        } else {
+            None
+        };
+        Ok((pnet_test, live_reward))
+    }
+
     fn live(&self, policy: &mut dyn Policy) -> Result<Vec<LiveTally>> {
         let p = &self.run.profile;
+        let (reference, _) = self.reference()?;
         self.scenes
             .iter()
             .enumerate()
@@ -465,7 +571,7 @@ impl EvalContext<'_> {
                     p.frame_size,
                     p.live_steps_per_scene,
                     world_seed,
-                    &self.reference,
+                    reference,
                     &RewardTable::NEUTRAL,
                     p.rounding,
                 )
@@ -482,7 +588,8 @@ impl EvalContext<'_> {
         let ckpt = hri_learner::checkpoint::load_checkpoint(last)?;
         let intrinsic = matches!(spec.reward, RewardMode::Intrinsic { .. });
         let (qnet_file, pnet_file) = (last.join(QNET_FILE), last.join(PNET_FILE));
-        let mut weights = vec![qnet_file.as_path(), self.reference_file.as_path()];
+        let (_, reference_file) = self.reference()?;
+        let mut weights = vec![qnet_file.as_path(), reference_file];
         if intrinsic {
             weights.push(&pnet_file);
         }
@@ -508,36 +615,18 @@ impl EvalContext<'_> {
             if every_episode.is_empty() {
                 break;
             }
-            let measure_pnet = every_episode.contains(&PNET_FILE);
-            let measure_live = every_episode.contains(&QNET_FILE);
-            let measured = if episode == p.episodes {
+            let (pnet_test, live_reward) = if episode == p.episodes {
                 // The last episode's checkpoint is the one measured above.
-                EpisodeEvaluation {
-                    pnet_test: last_eval.pnet_test.clone().filter(|_| measure_pnet),
-                    live_reward: Some(LiveTally::sum(&last_eval.live).total_reward).filter(|_| measure_live),
-                }
+                (
+                    last_eval.pnet_test.clone().filter(|_| every_episode.contains(&PNET_FILE)),
+                    Some(LiveTally::sum(&last_eval.live).total_reward).filter(|_| every_episode.contains(&QNET_FILE)),
+                )
             } else {
-                // At 198x198 these are most of a model's evaluation (14 test-set and live runs).
-                let ep = episode_dir(&dir, episode);
-                let files: Vec<PathBuf> = every_episode.iter().map(|f| ep.join(f)).collect();
-                let mut weights: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
-                weights.push(&self.reference_file);
-                let name = format!("{}-episode-{episode:04}", spec.name);
-                self.records.measured(&name, &weights, || {
-                    let pnet_test = if measure_pnet {
-                        Some(pnet_accuracy(&load_pnet(&ep.join(PNET_FILE))?, self.test)?)
-                    } else {
-                        None
-                    };
-                    let live_reward = if measure_live {
-                        let (q, v) = load_qnet(&ep.join(QNET_FILE))?;
-                        Some(LiveTally::sum(&self.live(&mut QnetPolicy::new(q, v, 0.0, self.seed))?).total_reward)
-                    } else {
-                        None
-                    };
-                    Ok(EpisodeEvaluation { pnet_test, live_reward })
-                })?
+                // At 198x198 these are most of a model's evaluation (14 test-set and
+                // live runs); usually measured during training already.
+                self.episode_figures(spec, episode, true)?
             };
+            let measured = EpisodeFigures { pnet_test, live_reward };
             let pnet = measured.pnet_test.as_ref().map_or("-".into(), |a| format!("{:.3}", a.all));
             let reward = measured.live_reward.map_or("-".into(), |r| format!("{r:.1}"));
             info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
@@ -559,7 +648,8 @@ impl EvalContext<'_> {
     }
 
     fn evaluate_random(&self) -> Result<RandomResult> {
-        self.records.measured("random", &[&self.reference_file], || {
+        let (_, reference_file) = self.reference()?;
+        self.records.measured("random", &[reference_file], || {
             // Another stream than the models' tie-breaking, so the two never share draws.
             let chosen = random_decisions(self.test.len(), self.seed.wrapping_add(0x5241_4e44));
             let decisions = DecisionResult::new("random", confusion(self.labels, &chosen));

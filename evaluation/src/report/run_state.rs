@@ -5,24 +5,28 @@
 //! Why: the `paper` profile trains for about nine hours, longer than a
 //! session, and a session's machine keeps only what was committed. The report
 //! folder itself is too big for that (every checkpoint whole is about
-//! 1 GB at 198x198), so `--state DIR` keeps in DIR only what is read again:
+//! 1 GB at 198x198), and every byte committed stays in the repository's
+//! history, so `--state DIR` keeps in DIR only what is read again:
 //!
 //! - per model and seed, the newest checkpoint whole: training resumes from
 //!   it, and its last one is what the evaluation reads;
 //! - every Pnet tape with the Pnet file it ended with: later intrinsic models
 //!   replay them ([`super::pnet_sharing`]);
-//! - the files the evaluation reads at every episode ([`super::evaluated_every_episode`]);
+//! - of the files the evaluation reads at every episode
+//!   ([`super::evaluated_every_episode`]), those not measured yet; a measured
+//!   one is kept as its digest (`FILE.sha256`), which matches its record
+//!   ([`super::evaluation_record`]) where the file is gone;
 //! - `profile.toml` and `training-data.json`, which say what the models were trained on;
-//! - the evaluation's records ([`super::evaluation_record`]), so that an
-//!   evaluation stopped part-way resumes too.
+//! - the evaluation's records, so that an evaluation stopped part-way resumes too.
 //!
 //! Older episodes' Qnet, target-network and optimiser files are left out:
 //! nothing reads them again. [`save`] runs after every episode, so the state
 //! is never more than the episode in progress behind; [`restore`] fills a new
-//! report folder from it before training.
+//! report folder from it before training. When the report is written the
+//! run is done, and its state is taken out of the tree (the report says so).
 
 use super::evaluated_every_episode;
-use super::evaluation_record::EVALUATION_DIR;
+use super::evaluation_record::{digest_kept, digest_path, DIGEST_SUFFIX, EVALUATION_DIR};
 use crate::error::{io, EvalError, Result};
 use crate::protocol::{ModelSpec, Profile};
 use hri_learner::checkpoint::{latest_dir, CHECKPOINTS_DIR, LATEST_FILE, PNET_FILE};
@@ -58,13 +62,22 @@ pub fn kept_files(out: &Path, specs: &[ModelSpec], profile: &Profile) -> Result<
             kept.insert(relative(out, &dir.join(LATEST_FILE)));
             for episode in episode_dirs(&dir)? {
                 let whole = episode == latest;
+                let taped = episode.join(TAPE_FILE).exists();
                 for file in files_in(&episode)? {
                     let name = file.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-                    let taped = episode.join(TAPE_FILE).exists();
-                    let keep =
-                        whole || every_episode.contains(&name) || name == TAPE_FILE || (taped && name == PNET_FILE);
-                    if keep {
+                    if let Some(measured) = name.strip_suffix(DIGEST_SUFFIX) {
+                        // A digest whose file is gone (restored from a state) stands for it.
+                        if !episode.join(measured).exists() {
+                            kept.insert(relative(out, &file));
+                        }
+                        continue;
+                    }
+                    if whole || name == TAPE_FILE || (taped && name == PNET_FILE) {
                         kept.insert(relative(out, &file));
+                    } else if every_episode.contains(&name) {
+                        // Measured already: its digest is enough.
+                        let keep = if digest_kept(&file)? { digest_path(&file) } else { file };
+                        kept.insert(relative(out, &keep));
                     }
                 }
             }
@@ -229,13 +242,12 @@ fn relative(root: &Path, path: &Path) -> PathBuf {
     path.strip_prefix(root).expect("a path under its root").to_path_buf()
 }
 
-/// Writes `bytes` to a temporary file beside `to`, then renames it over `to`.
+/// Writes `bytes` over `to` whole and durably ([`hri_common::durable::write_file`]),
+/// making its folder first.
 pub(super) fn write_whole(to: &Path, bytes: &[u8]) -> Result<()> {
     let parent = to.parent().expect("a file has a folder");
     std::fs::create_dir_all(parent).map_err(io(parent))?;
-    let tmp = to.with_extension("state-partial");
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, to).map_err(io(to))
+    hri_common::durable::write_file(to, bytes).map_err(|e| io(&e.path.clone())(e.into()))
 }
 
 #[cfg(test)]
@@ -312,6 +324,45 @@ mod tests {
         assert!(kept.contains(&PathBuf::from("profile.toml")));
         assert!(kept.contains(&PathBuf::from("evaluation/seed-1/random.json")), "the evaluation's records");
         assert!(!kept.contains(&PathBuf::from("training-data.json")), "only files that exist");
+    }
+
+    #[test]
+    fn a_measured_file_is_kept_as_its_digest_and_only_the_newest_checkpoint_whole() {
+        use super::super::evaluation_record::keep_digest;
+        let dir = tempfile::tempdir().unwrap();
+        let (out, state) = (dir.path().join("out"), dir.path().join("state"));
+        fake_model(&out, "qnet_im", 3, true);
+        fake_model(&out, "qnet_d", 3, false);
+        let specs = [spec("qnet_im"), spec("qnet_d")];
+        let file = |model: &str, e: u64, f: &str| out.join(rel(model, e, f));
+        for e in 1..=2 {
+            keep_digest(&file("qnet_d", e, QNET_FILE)).unwrap();
+            keep_digest(&file("qnet_im", e, QNET_FILE)).unwrap();
+            keep_digest(&file("qnet_im", e, PNET_FILE)).unwrap();
+        }
+        let digest = |model: &str, e: u64, f: &str| rel(model, e, &format!("{f}{DIGEST_SUFFIX}"));
+        let kept = kept_files(&out, &specs, &profile()).unwrap();
+        for e in 1..=2 {
+            assert!(!kept.contains(&rel("qnet_d", e, QNET_FILE)) && kept.contains(&digest("qnet_d", e, QNET_FILE)));
+            assert!(!kept.contains(&rel("qnet_im", e, QNET_FILE)) && kept.contains(&digest("qnet_im", e, QNET_FILE)));
+            // A tape's Pnet is read by later models: kept, measured or not.
+            assert!(kept.contains(&rel("qnet_im", e, PNET_FILE)) && kept.contains(&rel("qnet_im", e, TAPE_FILE)));
+        }
+        // Of checkpoint files proper, only the newest episode's.
+        let checkpoints = |kept: &BTreeSet<PathBuf>| {
+            kept.iter().filter(|f| f.extension().is_some_and(|x| x == "safetensors" || x == "json")).count()
+        };
+        assert_eq!(checkpoints(&kept), 2 * FULL.len() + 2, "the newest of each model, and the two tapes' Pnets");
+
+        // On a new machine the digests stand for the files, and the state stays as small.
+        save(&out, &state, &specs, &profile()).unwrap();
+        let fresh = dir.path().join("fresh");
+        restore(&state, &fresh).unwrap();
+        assert!(!fresh.join(rel("qnet_d", 1, QNET_FILE)).exists());
+        assert_eq!(kept_files(&fresh, &specs, &profile()).unwrap(), kept);
+        // A file trained again after its digest was kept is not measured: the file is kept.
+        std::fs::write(file("qnet_d", 1, QNET_FILE), "retrained").unwrap();
+        assert!(kept_files(&out, &specs, &profile()).unwrap().contains(&rel("qnet_d", 1, QNET_FILE)));
     }
 
     #[test]

@@ -79,9 +79,9 @@ struct TrainLiveArgs {
     /// Frame side of the fleet's states (the actors' --frame-size).
     #[arg(long, default_value_t = 198)]
     frame_size: usize,
-    /// Zenoh client config.
-    #[arg(long, default_value = "broker-config/local/learner.json5")]
-    zenoh: PathBuf,
+    /// Zenoh client config [default: the local profile's learner.json5, embedded].
+    #[arg(long)]
+    zenoh: Option<PathBuf>,
     /// Connect to this router instead of the config's (repeatable).
     #[arg(long)]
     connect: Vec<String>,
@@ -234,7 +234,7 @@ fn train_live(args: TrainLiveArgs) -> Result<()> {
     hri_common::model::TrunkDims::new(args.frame_size)?;
     let config = args.settings.config(args.frame_size)?;
     let run = LiveRun {
-        zenoh: args.zenoh,
+        zenoh: hri_broker::ConfigSource::given_or_local(args.zenoh, "learner.json5"),
         endpoints: Endpoints { listen: vec![], connect: args.connect },
         shard: args.shard,
         out: args.out,

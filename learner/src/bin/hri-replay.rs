@@ -15,9 +15,9 @@ use std::time::Duration;
     about = "The fleet's replay service: stores every robot's steps, serves minibuffers"
 )]
 struct Cli {
-    /// Zenoh client config.
-    #[arg(long, default_value = "broker-config/local/replay.json5")]
-    zenoh: PathBuf,
+    /// Zenoh client config [default: the local profile's replay.json5, embedded].
+    #[arg(long)]
+    zenoh: Option<PathBuf>,
     /// Connect to this router instead of the config's (repeatable).
     #[arg(long)]
     connect: Vec<String>,
@@ -48,7 +48,8 @@ async fn main() -> Result<()> {
     let cli = Cli::parse();
     let shutdown = wait_for_shutdown();
     hri_common::fleet::keys::check_id("shard", &cli.shard)?;
-    let session = hri_broker::open(&cli.zenoh, &Endpoints { listen: vec![], connect: cli.connect }).await?;
+    let zenoh = hri_broker::ConfigSource::given_or_local(cli.zenoh, "replay.json5");
+    let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect: cli.connect }).await?;
     let config = ReplayConfig {
         shard: cli.shard,
         capacity: cli.capacity.max(1),

@@ -1,7 +1,7 @@
 //! The streams' heads file (`heads.json` beside the log's segments): where
 //! every outbox stands (position, content chain, steps ahead, counts),
-//! written before the log deletes a segment, at start and at stop, through a
-//! synced temporary file and a rename.
+//! written before the log deletes a segment, at start and at stop, with the
+//! project's one durable write.
 //!
 //! The log alone cannot say this once its oldest segments are compacted away
 //! (FIFO): rebuilt from what is left, a stream would seem to start at its
@@ -12,7 +12,6 @@
 
 use super::store::StreamHead;
 use crate::{LearnerError, Result};
-use std::io::Write;
 use std::path::Path;
 
 const FILE: &str = "heads.json";
@@ -30,19 +29,10 @@ pub fn load(dir: &Path) -> Result<Option<Vec<StreamHead>>> {
     }
 }
 
-/// Saves `heads` in `dir`, durably.
+/// Saves `heads` in `dir`, durably ([`hri_common::durable::write_file`]).
 pub fn save(dir: &Path, heads: &[StreamHead]) -> Result<()> {
-    let path = dir.join(FILE);
-    let tmp = dir.join(format!("{FILE}.tmp"));
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| LearnerError::Io { path, source }
-    };
-    let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-    f.write_all(&serde_json::to_vec(heads).expect("serialisable")).map_err(io(&tmp))?;
-    f.sync_data().map_err(io(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(io(&path))?;
-    std::fs::File::open(dir).and_then(|d| d.sync_all()).map_err(io(dir))
+    hri_common::durable::write_file(&dir.join(FILE), &serde_json::to_vec(heads).expect("serialisable"))
+        .map_err(|e| LearnerError::Io { path: e.path.clone(), source: e.into() })
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! The replay service's durable log: every step it stores, appended to
 //! segment files and synced to disk before it is acknowledged, so that what
-//! was acknowledged survives a crash or a restart (DESIGN 7, 10).
+//! was acknowledged survives a crash or a restart (docs/design.md §7, §10).
 //!
 //! A record is `[length u32 LE][crc32 u32 LE][the step message's bytes]`. On
 //! open, the segments are read in order and returned for the memory to be

@@ -1,4 +1,4 @@
-//! The replay service (DESIGN 7): subscribes to every site's steps, keeps
+//! The replay service (docs/design.md §7): subscribes to every site's steps, keeps
 //! them durably, acknowledges them to the actors, and answers the learner's
 //! minibuffer queries and anyone's stats queries.
 //!

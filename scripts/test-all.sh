@@ -1,0 +1,156 @@
+#!/usr/bin/env bash
+# The test command (README's second command; `.ci/run` runs exactly this).
+# On a fresh machine it sets up everything the tests need, then runs every
+# test, and ends with a summary of what ran:
+#
+#   - Debian packages, where missing and this runs as root: nftables and
+#     iproute2 (the network-fault test), python3-venv;
+#   - venvs cached under ~/.cache/hri-fleet: eclipse-zenoh from PyPI (the
+#     foreign-client test), robot/python with its test extras (its pytest and
+#     the end-to-end robot tests), the torch==2.13.0 wheel (libtorch, for the
+#     tch backend and its parity tests), cargo-deny;
+#   - the build, the format check, the check that nothing points outside the
+#     repository, cargo deny;
+#   - the Rust tests (`cargo test --workspace`), the robot package's pytest,
+#     the libtorch backend's tests.
+#
+# No test passes by skipping: a test that misses something fails and names
+# it. The one skip allowed is a machine that forbids network namespaces (no
+# root, a sandbox): such a test says so, and the summary counts and names it.
+# The target dir is kept under ~/.cache/hri-fleet, so a second run rebuilds
+# only what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/hri-fleet/target}"
+export CARGO_TERM_COLOR=never
+export CARGO_INCREMENTAL=0
+CACHE="$HOME/.cache/hri-fleet"
+mkdir -p "$CACHE"
+logs=$(mktemp -d)
+export HRI_SKIP_LOG="$logs/skips.txt"
+: >"$HRI_SKIP_LOG"
+
+start=$(date +%s)
+step_start=$start
+step() {
+  local now
+  now=$(date +%s)
+  echo "== [$((now - start)) s] $*"
+  step_start=$now
+}
+took() { echo "   ($(($(date +%s) - step_start)) s)"; }
+
+echo "== toolchain: $(cargo --version), target dir $CARGO_TARGET_DIR"
+
+# --- what the machine needs ------------------------------------------------
+missing=()
+command -v nft >/dev/null 2>&1 || missing+=(nftables)
+command -v ip >/dev/null 2>&1 || missing+=(iproute2)
+python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || missing+=(python3-venv)
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    step "Debian packages: ${missing[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+    took
+  else
+    echo "missing Debian packages: ${missing[*]}: install them (apt-get install ${missing[*]}), or run this as root" >&2
+    # Without root the network-fault test skips anyway (no namespaces), so
+    # only python3-venv is needed for the rest.
+    case " ${missing[*]} " in *" python3-venv "*) exit 1 ;; esac
+  fi
+fi
+
+# --- checks that need no build -----------------------------------------------
+step "no file points outside the repository"
+# The repository's docs hold what its code relies on (docs/design.md).
+if outside=$(grep -rnE '\.\./shared|PITFALLS\.md|DESIGN\.md' --exclude-dir=.git --exclude-dir=.ci \
+  --exclude-dir=vendor --exclude-dir=target --exclude-dir=runs . 2>/dev/null); then
+  echo "$outside" >&2
+  echo "these lines point at files outside the repository: say it here (docs/design.md) instead" >&2
+  exit 1
+fi
+
+step "build (lib, bins, tests, examples, benches)"
+cargo build --workspace --all-targets --locked
+took
+
+step "format check"
+if rustfmt --version >/dev/null 2>&1; then
+  cargo fmt --all -- --check
+else
+  echo "rustfmt is not installed with this toolchain: format not checked"
+fi
+
+step "supply chain: cargo deny (licences, bans, sources; deny.toml says why each exception)"
+timeout 10m bash scripts/setup-cargo-deny.sh
+eval "$(bash scripts/setup-cargo-deny.sh --env)"
+"$HRI_CARGO_DENY" --locked check licenses bans sources 2>&1 | tail -n 5
+# The RustSec advisory database is a git repository on GitHub: where it can
+# be fetched the advisories are checked too, and must pass.
+if "$HRI_CARGO_DENY" --locked fetch db >/dev/null 2>&1; then
+  "$HRI_CARGO_DENY" --locked check advisories 2>&1 | tail -n 3
+else
+  echo "advisories not checked: the RustSec database (a git repository on GitHub) cannot be fetched from here"
+fi
+took
+
+# --- venvs ---------------------------------------------------------------------
+step "Python venv with eclipse-zenoh (the foreign-client test)"
+export HRI_ZENOH_VENV="${HRI_ZENOH_VENV:-$CACHE/zenoh-venv}"
+timeout 10m bash scripts/setup-python-zenoh.sh
+eval "$(bash scripts/setup-python-zenoh.sh --env)"
+
+step "the robot package (robot/python): pip install into a cached venv"
+ROBOT_VENV="${HRI_ROBOT_VENV:-$CACHE/robot-venv}"
+[ -x "$ROBOT_VENV/bin/python" ] || python3 -m venv "$ROBOT_VENV"
+timeout 10m "$ROBOT_VENV/bin/pip" install --quiet --disable-pip-version-check "./robot/python[test]"
+export HRI_ROBOT_PYTHON="$ROBOT_VENV/bin/python"
+took
+
+step "libtorch: the torch wheel in a cached venv"
+export HRI_TORCH_VENV="${HRI_TORCH_VENV:-$CACHE/torch-venv}"
+timeout 20m bash scripts/setup-libtorch.sh
+took
+
+# --- the tests -------------------------------------------------------------------
+step "Rust tests: cargo test --workspace"
+cargo test --workspace --locked 2>&1 | tee "$logs/rust.txt"
+took
+
+step "the robot package's tests: pytest"
+(root="$PWD"; cd "$ROBOT_VENV" && timeout 5m bin/python -m pytest -q -p no:cacheprovider "$root/robot/python/tests") 2>&1 |
+  tee "$logs/pytest.txt"
+took
+
+step "the libtorch backend's tests (feature tch): backend and candle/tch parity"
+(
+  eval "$(bash scripts/setup-libtorch.sh --env)"
+  timeout 30m cargo test -p hri-learner --features tch --locked --lib backend:: 2>&1
+) | tee "$logs/tch.txt"
+took
+
+# --- summary -------------------------------------------------------------------------
+# cargo prints one "test result: ok. P passed; F failed; I ignored; ..." per test binary.
+cargo_counts() {
+  awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) g += $i } }
+       END { printf "%d %d %d\n", p, f, g }' "$1"
+}
+pytest_count() { grep -Eo '[0-9]+ (passed|failed)' "$1" | awk -v w="$2" '$2 == w { n += $1 } END { print n + 0 }'; }
+read -r rust_pass rust_fail rust_ign < <(cargo_counts "$logs/rust.txt")
+read -r tch_pass tch_fail tch_ign < <(cargo_counts "$logs/tch.txt")
+py_pass=$(pytest_count "$logs/pytest.txt" passed)
+py_fail=$(pytest_count "$logs/pytest.txt" failed)
+skips=$(grep -c . "$HRI_SKIP_LOG" || true)
+
+echo
+echo "== summary ($(($(date +%s) - start)) s in all)"
+echo "Rust tests (cargo test --workspace): $rust_pass passed, $rust_fail failed, $rust_ign ignored"
+echo "robot package (pytest):              $py_pass passed, $py_fail failed"
+echo "libtorch backend (tch):              $tch_pass passed, $tch_fail failed, $tch_ign ignored"
+echo "skipped because the machine forbids it: $skips"
+sed 's/^/  - /' "$HRI_SKIP_LOG"
+total_fail=$((rust_fail + py_fail + tch_fail))
+echo "tests: $((rust_pass + py_pass + tch_pass)) passed, $total_fail failed, $skips skipped"
+[ "$total_fail" = 0 ] && [ "$rust_ign" = 0 ] && [ "$tch_ign" = 0 ]
