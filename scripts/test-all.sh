@@ -17,12 +17,13 @@
 # No test passes by skipping: a test that misses something fails and names
 # it. The one skip allowed is a machine that forbids network namespaces (no
 # root, a sandbox): such a test says so, and the summary counts and names it.
-# The target dir is kept under ~/.cache/hri-fleet, so a second run rebuilds
-# only what changed.
+# The target dir is cargo's (./target, which the README's first command
+# builds too) unless CARGO_TARGET_DIR names another: CI's (.ci/run) is under
+# ~/.cache/hri-fleet, kept across its clean clones.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/hri-fleet/target}"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 export CARGO_TERM_COLOR=never
 export CARGO_INCREMENTAL=0
 CACHE="$HOME/.cache/hri-fleet"
