@@ -56,9 +56,9 @@ if [ ${#missing[@]} -gt 0 ]; then
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
     took
   else
-    echo "missing Debian packages: ${missing[*]}: install them (apt-get install ${missing[*]}), or run this as root" >&2
-    # Without root the network-fault test skips anyway (no namespaces), so
-    # only python3-venv is needed for the rest.
+    echo "missing Debian packages: ${missing[*]}: install them (apt-get install ${missing[*]})" >&2
+    # Without root the network-fault test skips before it needs nft or ip (no
+    # namespaces without root), so only python3-venv is needed for the rest.
     case " ${missing[*]} " in *" python3-venv "*) exit 1 ;; esac
   fi
 fi
@@ -66,7 +66,7 @@ fi
 # --- checks that need no build -----------------------------------------------
 step "no file points outside the repository"
 # The repository's docs hold what its code relies on (docs/design.md).
-if outside=$(grep -rnE '\.\./shared|PITFALLS\.md|DESIGN\.md' --exclude-dir=.git --exclude-dir=.ci \
+if outside=$(grep -rnE '\.\./shared|PITFALLS\.md|DESIGN\.md|paper\.md|DESIGN [0-9]' --exclude-dir=.git --exclude-dir=.ci \
   --exclude-dir=vendor --exclude-dir=target --exclude-dir=runs . 2>/dev/null); then
   echo "$outside" >&2
   echo "these lines point at files outside the repository: say it here (docs/design.md) instead" >&2
@@ -87,13 +87,21 @@ fi
 step "supply chain: cargo deny (licences, bans, sources; deny.toml says why each exception)"
 timeout 10m bash scripts/setup-cargo-deny.sh
 eval "$(bash scripts/setup-cargo-deny.sh --env)"
-"$HRI_CARGO_DENY" --locked check licenses bans sources 2>&1 | tail -n 5
+if ! "$HRI_CARGO_DENY" --locked check licenses bans sources >"$logs/deny.txt" 2>&1; then
+  cat "$logs/deny.txt"
+  echo "cargo deny refused the dependency graph (above); deny.toml says what is allowed and why" >&2
+  exit 1
+fi
+grep -E '^ *(bans|licenses|sources) ok' "$logs/deny.txt" || tail -n 3 "$logs/deny.txt"
 # The RustSec advisory database is a git repository on GitHub: where it can
-# be fetched the advisories are checked too, and must pass.
+# be fetched the advisories are checked too, and must pass; where it cannot,
+# the summary says so.
 if "$HRI_CARGO_DENY" --locked fetch db >/dev/null 2>&1; then
-  "$HRI_CARGO_DENY" --locked check advisories 2>&1 | tail -n 3
+  "$HRI_CARGO_DENY" --locked check advisories
+  deny_summary="licences, bans, sources and advisories ok"
 else
-  echo "advisories not checked: the RustSec database (a git repository on GitHub) cannot be fetched from here"
+  deny_summary="licences, bans, sources ok; advisories NOT checked: the RustSec database (a git repository on GitHub) cannot be fetched from here"
+  echo "$deny_summary"
 fi
 took
 
@@ -116,20 +124,31 @@ timeout 20m bash scripts/setup-libtorch.sh
 took
 
 # --- the tests -------------------------------------------------------------------
+# Every suite runs, whatever an earlier one gave (cargo with --no-fail-fast),
+# and the summary comes at the end; the script fails if any suite did.
+failed_suites=()
+suite() { # NAME LOG COMMAND...: runs COMMAND, its output shown and kept in LOG
+  local name=$1 log=$2 rc
+  shift 2
+  set +e
+  "$@" 2>&1 | tee "$log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" = 0 ] || failed_suites+=("$name (exit $rc)")
+}
+
 step "Rust tests: cargo test --workspace"
-cargo test --workspace --locked 2>&1 | tee "$logs/rust.txt"
+suite "cargo test --workspace" "$logs/rust.txt" cargo test --workspace --locked --no-fail-fast
 took
 
 step "the robot package's tests: pytest"
-(root="$PWD"; cd "$ROBOT_VENV" && timeout 5m bin/python -m pytest -q -p no:cacheprovider "$root/robot/python/tests") 2>&1 |
-  tee "$logs/pytest.txt"
+suite "pytest (robot/python)" "$logs/pytest.txt" \
+  bash -c 'root="$PWD"; cd "$1" && timeout 5m bin/python -m pytest -q -p no:cacheprovider "$root/robot/python/tests"' _ "$ROBOT_VENV"
 took
 
-step "the libtorch backend's tests (feature tch): backend and candle/tch parity"
-(
-  eval "$(bash scripts/setup-libtorch.sh --env)"
-  timeout 30m cargo test -p hri-learner --features tch --locked --lib backend:: 2>&1
-) | tee "$logs/tch.txt"
+step "the libtorch backend's tests (feature tch): the backend module built with it, the candle/tch parity tests"
+suite "cargo test --features tch" "$logs/tch.txt" bash -c \
+  'eval "$(bash scripts/setup-libtorch.sh --env)" && timeout 30m cargo test -p hri-learner --features tch --locked --no-fail-fast --lib backend::'
 took
 
 # --- summary -------------------------------------------------------------------------
@@ -138,20 +157,29 @@ cargo_counts() {
   awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) g += $i } }
        END { printf "%d %d %d\n", p, f, g }' "$1"
 }
-pytest_count() { grep -Eo '[0-9]+ (passed|failed)' "$1" | awk -v w="$2" '$2 == w { n += $1 } END { print n + 0 }'; }
+# pytest's last line: "15 passed, 1 skipped in 3.2s" (any of passed, failed, skipped, error).
+pytest_count() {
+  grep -E '[0-9]+ (passed|failed|skipped|errors?)' "$1" | tail -n 1 | grep -Eo "[0-9]+ $2" | awk '{ n += $1 } END { print n + 0 }'
+}
 read -r rust_pass rust_fail rust_ign < <(cargo_counts "$logs/rust.txt")
 read -r tch_pass tch_fail tch_ign < <(cargo_counts "$logs/tch.txt")
 py_pass=$(pytest_count "$logs/pytest.txt" passed)
-py_fail=$(pytest_count "$logs/pytest.txt" failed)
+py_fail=$(( $(pytest_count "$logs/pytest.txt" failed) + $(pytest_count "$logs/pytest.txt" error) ))
+py_skip=$(pytest_count "$logs/pytest.txt" skipped)
+# A test that skipped (the machine forbids what it does) returned, so cargo counts it as passed.
 skips=$(grep -c . "$HRI_SKIP_LOG" || true)
 
 echo
 echo "== summary ($(($(date +%s) - start)) s in all)"
-echo "Rust tests (cargo test --workspace): $rust_pass passed, $rust_fail failed, $rust_ign ignored"
-echo "robot package (pytest):              $py_pass passed, $py_fail failed"
-echo "libtorch backend (tch):              $tch_pass passed, $tch_fail failed, $tch_ign ignored"
-echo "skipped because the machine forbids it: $skips"
+echo "Rust tests (cargo test --workspace): $rust_pass passed (of which $skips skipped, named below), $rust_fail failed, $rust_ign ignored"
+echo "robot package (pytest):              $py_pass passed, $py_fail failed, $py_skip skipped"
+echo "libtorch backend (feature tch):      $tch_pass passed, $tch_fail failed, $tch_ign ignored"
+echo "supply chain (cargo deny):           $deny_summary"
+echo "skipped because the machine forbids it: $((skips + py_skip))"
 sed 's/^/  - /' "$HRI_SKIP_LOG"
-total_fail=$((rust_fail + py_fail + tch_fail))
-echo "tests: $((rust_pass + py_pass + tch_pass)) passed, $total_fail failed, $skips skipped"
-[ "$total_fail" = 0 ] && [ "$rust_ign" = 0 ] && [ "$tch_ign" = 0 ]
+[ "$py_skip" = 0 ] || grep -E '^SKIPPED' "$logs/pytest.txt" | sed 's/^/  - /' || true
+[ "$rust_ign" = 0 ] && [ "$tch_ign" = 0 ] || failed_suites+=("ignored tests: a test that does not run is not a pass")
+for f in "${failed_suites[@]}"; do echo "FAILED: $f"; done
+total_skip=$((skips + py_skip))
+echo "tests: $((rust_pass - skips + py_pass + tch_pass)) passed, $((rust_fail + py_fail + tch_fail)) failed, $total_skip skipped"
+[ ${#failed_suites[@]} = 0 ]

@@ -90,6 +90,8 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), DurableError> {
 
 /// Makes the entries of `dir` (a rename, a new or removed file) durable.
 pub fn sync_dir(dir: &Path) -> Result<(), DurableError> {
+    #[cfg(test)]
+    tests::DIR_SYNCS.with(|n| n.set(n.get() + 1));
     let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
     File::open(dir).and_then(|d| d.sync_all()).map_err(|source| DurableError {
         doing: "syncing the folder",
@@ -165,6 +167,21 @@ fn parse_crash_spec(value: &str) -> Option<(CrashPoint, u64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        /// Folder syncs made by this test thread.
+        pub(super) static DIR_SYNCS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    #[test]
+    fn a_write_syncs_the_folder_after_the_rename() {
+        // A crash test cannot see a missing folder fsync (only a power cut
+        // loses an unsynced rename), so it is counted here.
+        let dir = tempfile::tempdir().unwrap();
+        let before = DIR_SYNCS.with(|n| n.get());
+        write_file(&dir.path().join("outbox.json"), b"{}").unwrap();
+        assert_eq!(DIR_SYNCS.with(|n| n.get()), before + 1);
+    }
 
     #[test]
     fn a_write_replaces_the_file_whole_and_leaves_no_temporary() {

@@ -36,7 +36,12 @@ fn hri_fleet_copied_out_of_the_checkout_runs_the_main_job_from_an_empty_folder()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "hri-fleet failed:\n{stdout}\n{}", &stderr[stderr.len().saturating_sub(4000)..]);
+    let tail: Vec<&str> = stderr.lines().rev().take(40).collect();
+    assert!(
+        out.status.success(),
+        "hri-fleet failed:\n{stdout}\n{}",
+        tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+    );
     assert!(stdout.contains("every step stored exactly once (content compared): yes"), "{stdout}");
     assert!(stdout.contains("4 of 4 robots ended on the newest weights (version 1)"), "{stdout}");
     // The embedded defaults it ran with are written beside its run, for the reader.

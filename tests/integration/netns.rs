@@ -40,12 +40,17 @@ fn sh(args: &[&str]) -> Result<(), String> {
 }
 
 /// Whether a failure to make the network says this machine does not allow
-/// it (not root, no CAP_NET_ADMIN, a sandbox without namespaces), rather than
-/// that it went wrong (`ip` itself is checked before).
+/// it (no CAP_NET_ADMIN, a sandbox without namespaces), rather than that it
+/// went wrong (root and `ip` are checked before).
 fn not_allowed(reason: &str) -> bool {
-    ["Operation not permitted", "Permission denied", "No such file or directory", "not found"]
-        .iter()
-        .any(|m| reason.contains(m))
+    ["Operation not permitted", "Permission denied"].iter().any(|m| reason.contains(m))
+}
+
+/// Whether this process runs as root (uid 0), read from /proc.
+fn is_root() -> bool {
+    std::fs::read_to_string("/proc/self/status").ok().is_some_and(|s| {
+        s.lines().find_map(|l| l.strip_prefix("Uid:")).and_then(|u| u.split_whitespace().next()) == Some("0")
+    })
 }
 
 /// A site's network: a namespace and a veth pair to the host, removed on drop.
@@ -150,13 +155,18 @@ fn wait_stored(session: &zenoh::Session, seq: u64, timeout: Duration) -> Option<
 
 #[test]
 fn a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_robot() {
+    const TEST: &str = "netns::a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_robot";
+    if !is_root() {
+        hri_tests::needs::skip_forbidden(TEST, "network namespaces need root, and this test does not run as root");
+        return;
+    }
     hri_tests::needs::command("ip", "iproute2");
     let net = match SiteNetwork::create() {
         Ok(net) => net,
         // Only a machine that does not allow it skips; any other failure fails.
         Err(reason) if not_allowed(&reason) => {
             hri_tests::needs::skip_forbidden(
-                "netns::a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_robot",
+                TEST,
                 &format!("this machine does not allow a network namespace with a veth pair ({reason})"),
             );
             return;

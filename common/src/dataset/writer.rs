@@ -143,7 +143,9 @@ impl DatasetWriter {
     /// at least one step).
     pub fn finish(mut self) -> Result<Manifest, DatasetError> {
         let csv_path = self.dir.join(STEPS_FILE);
-        self.csv.flush().map_err(|source| DatasetError::Io { path: csv_path, source })?;
+        self.csv.flush().map_err(|source| DatasetError::Io { path: csv_path.clone(), source })?;
+        // The manifest says the folder is complete: the table it describes is on disk first.
+        self.csv.get_ref().sync_all().map_err(|source| DatasetError::Io { path: csv_path, source })?;
 
         let manifest = Manifest::new(
             self.frame_size,

@@ -450,6 +450,8 @@ struct EvalContext<'a> {
     /// is trained ([`EvalContext::find_reference`]).
     reference: Option<(Pnet, PathBuf)>,
     records: EvaluationRecords,
+    /// (model, episode, with live runs) measured during this run's training.
+    measured: std::cell::RefCell<std::collections::HashSet<(String, u64, bool)>>,
 }
 
 /// A model's results from its last checkpoint, as recorded.
@@ -483,7 +485,7 @@ struct EpisodeFigures {
 impl<'a> EvalContext<'a> {
     fn new(run: &'a ReportRun, seed: u64, scenes: &'a [SceneConfig], test: &'a [Step], labels: &'a [Action]) -> Self {
         let records = EvaluationRecords::new(&run.out, run.state.as_deref(), &run.profile, &run.test_data, seed);
-        EvalContext { run, seed, scenes, test, labels, reference: None, records }
+        EvalContext { run, seed, scenes, test, labels, reference: None, records, measured: Default::default() }
     }
 
     /// Loads Qnet_im's final Pnet if it is trained; whether it is there.
@@ -511,8 +513,11 @@ impl<'a> EvalContext<'a> {
             return Ok(());
         }
         let dir = model_dir(&self.run.out, &spec.name, self.seed);
+        let with_live = self.reference.is_some();
         for episode in (1..p.episodes).take_while(|&e| episode_dir(&dir, e).exists()) {
-            self.episode_figures(spec, episode, self.reference.is_some())?;
+            if self.measured.borrow_mut().insert((spec.name.clone(), episode, with_live)) {
+                self.episode_figures(spec, episode, with_live)?;
+            }
         }
         Ok(())
     }

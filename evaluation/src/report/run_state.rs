@@ -198,11 +198,16 @@ fn files_in(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io(dir))? {
         let path = entry.map_err(io(dir))?.path();
-        if path.is_file() {
+        if path.is_file() && !is_temporary(&path) {
             files.push(path);
         }
     }
     Ok(files)
+}
+
+/// A file a crashed durable write left behind: never part of the state.
+fn is_temporary(path: &Path) -> bool {
+    path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(hri_common::durable::TMP_SUFFIX))
 }
 
 /// Every file under `dir`, none when it does not exist.
@@ -215,7 +220,7 @@ fn walk(dir: &Path) -> Result<Vec<PathBuf>> {
         let path = entry.map_err(io(dir))?.path();
         if path.is_dir() {
             files.extend(walk(&path)?);
-        } else {
+        } else if !is_temporary(&path) {
             files.push(path);
         }
     }
