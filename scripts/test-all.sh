@@ -143,7 +143,7 @@ took
 
 step "the robot package's tests: pytest"
 suite "pytest (robot/python)" "$logs/pytest.txt" \
-  bash -c 'root="$PWD"; cd "$1" && timeout 5m bin/python -m pytest -q -p no:cacheprovider "$root/robot/python/tests"' _ "$ROBOT_VENV"
+  bash -c 'root="$PWD"; cd "$1" && timeout 5m bin/python -m pytest -q -rs -p no:cacheprovider "$root/robot/python/tests"' _ "$ROBOT_VENV"
 took
 
 step "the libtorch backend's tests (feature tch): the backend module built with it, the candle/tch parity tests"
@@ -158,8 +158,12 @@ cargo_counts() {
        END { printf "%d %d %d\n", p, f, g }' "$1"
 }
 # pytest's last line: "15 passed, 1 skipped in 3.2s" (any of passed, failed, skipped, error).
+# (Every function here prints a number and succeeds: under `set -e` a failing
+# command substitution would end the script before its summary.)
 pytest_count() {
-  grep -E '[0-9]+ (passed|failed|skipped|errors?)' "$1" | tail -n 1 | grep -Eo "[0-9]+ $2" | awk '{ n += $1 } END { print n + 0 }'
+  local last
+  last=$(grep -E '[0-9]+ (passed|failed|skipped|errors?)' "$1" | tail -n 1) || true
+  echo "$last" | awk -v w="$2" '{ for (i = 1; i < NF; i++) if ($(i + 1) ~ "^" w) n += $i } END { print n + 0 }'
 }
 read -r rust_pass rust_fail rust_ign < <(cargo_counts "$logs/rust.txt")
 read -r tch_pass tch_fail tch_ign < <(cargo_counts "$logs/tch.txt")
@@ -179,6 +183,7 @@ echo "skipped because the machine forbids it: $((skips + py_skip))"
 sed 's/^/  - /' "$HRI_SKIP_LOG"
 [ "$py_skip" = 0 ] || grep -E '^SKIPPED' "$logs/pytest.txt" | sed 's/^/  - /' || true
 [ "$rust_ign" = 0 ] && [ "$tch_ign" = 0 ] || failed_suites+=("ignored tests: a test that does not run is not a pass")
+[ $((rust_fail + py_fail + tch_fail)) = 0 ] || failed_suites+=("failed tests (above)")
 for f in "${failed_suites[@]}"; do echo "FAILED: $f"; done
 total_skip=$((skips + py_skip))
 echo "tests: $((rust_pass - skips + py_pass + tch_pass)) passed, $((rust_fail + py_fail + tch_fail)) failed, $total_skip skipped"
