@@ -174,6 +174,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     for &seed in &profile.seeds {
         let mut ctx = EvalContext::new(run, seed, &scenes, &test_steps, &test_labels);
         if !ctx.find_reference()? {
+            // Not there: the error names the checkpoint that is missing.
             final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?;
         }
         let mut results = Vec::new();
@@ -476,12 +477,6 @@ fn gone_after_measuring(file: &Path) -> Result<()> {
     )))
 }
 
-/// A model's figures after one episode (Table 1, Figure 5).
-struct EpisodeFigures {
-    pnet_test: Option<PnetAccuracy>,
-    live_reward: Option<f64>,
-}
-
 impl<'a> EvalContext<'a> {
     fn new(run: &'a ReportRun, seed: u64, scenes: &'a [SceneConfig], test: &'a [Step], labels: &'a [Action]) -> Self {
         let records = EvaluationRecords::new(&run.out, run.state.as_deref(), &run.profile, &run.test_data, seed);
@@ -631,12 +626,11 @@ impl<'a> EvalContext<'a> {
                 // live runs); usually measured during training already.
                 self.episode_figures(spec, episode, true)?
             };
-            let measured = EpisodeFigures { pnet_test, live_reward };
-            let pnet = measured.pnet_test.as_ref().map_or("-".into(), |a| format!("{:.3}", a.all));
-            let reward = measured.live_reward.map_or("-".into(), |r| format!("{r:.1}"));
+            let pnet = pnet_test.as_ref().map_or("-".into(), |a| format!("{:.3}", a.all));
+            let reward = live_reward.map_or("-".into(), |r| format!("{r:.1}"));
             info!(model = %spec.name, episode, of = p.episodes, pnet_test_all = pnet, live_reward = reward, "episode evaluated");
-            pnet_test_per_episode.extend(measured.pnet_test);
-            live_reward_per_episode.extend(measured.live_reward);
+            pnet_test_per_episode.extend(pnet_test);
+            live_reward_per_episode.extend(live_reward);
         }
         let result = ModelResult {
             model: spec.name.clone(),
