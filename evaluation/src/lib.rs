@@ -17,6 +17,7 @@
 pub use hri_common::confusion;
 pub mod data;
 pub mod error;
+pub mod frame_ceiling;
 pub mod live;
 pub mod nets;
 pub mod plot;

@@ -21,6 +21,24 @@ pub struct RmsPropConfig {
     pub epsilon: f64,
 }
 
+/// Adam (Kingma and Ba, 2015), for Pnet trained alone as a measurement (the
+/// frame ceiling), never in Algorithm 1, whose Pnet takes the author's SGD steps:
+/// `m = β1 m + (1-β1) Δ`, `v = β2 v + (1-β2) Δ²`,
+/// `θ -= lr m̂ / (sqrt(v̂) + ε)` with `m̂ = m / (1-β1^t)`, `v̂ = v / (1-β2^t)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AdamConfig {
+    pub lr: f64,
+    pub beta1: f64,
+    pub beta2: f64,
+    pub epsilon: f64,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        AdamConfig { lr: 3e-4, beta1: 0.9, beta2: 0.999, epsilon: 1e-8 }
+    }
+}
+
 impl Default for RmsPropConfig {
     fn default() -> Self {
         RmsPropConfig { lr: 0.00025, decay: 0.95, epsilon: 0.01 }

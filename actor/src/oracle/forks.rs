@@ -3,6 +3,7 @@
 //! The counts are all the oracle needs: every figure it prints is a
 //! function of them.
 
+use super::refusals::HandshakeCase;
 use crate::sim::hidden::step_world;
 use crate::sim::world::World;
 use crate::toy_scene::toy_response;
@@ -100,6 +101,9 @@ pub struct StateForks {
     pub events: Events,
     /// Indexed by action, W..HS.
     pub by_action: [ActionForks; NUM_ACTIONS],
+    /// In an HS-labelled state of the simulated place, the case of the person
+    /// HS would be offered to ([`super::refusals`]).
+    pub hs_case: Option<HandshakeCase>,
 }
 
 impl StateForks {
@@ -122,7 +126,7 @@ impl StateForks {
                 by_action[a.index()].halves[k % 2][code] += 1;
             }
         }
-        StateForks { label, taken, events, by_action }
+        StateForks { label, taken, events, by_action, hs_case: None }
     }
 
     pub fn of(&self, a: Action) -> &ActionForks {

@@ -20,6 +20,7 @@
 pub mod ceilings;
 pub mod forks;
 pub mod objectives;
+pub mod refusals;
 pub mod table;
 pub mod targets;
 
@@ -31,6 +32,7 @@ use forks::{ForkableWorld, StateForks};
 use hri_common::reward::{RewardMode, RewardTable, Rounding};
 use hri_common::{Action, State};
 use objectives::ObjectivePolicy;
+use refusals::{HandshakeCase, HandshakeSplit};
 use serde::{Deserialize, Serialize};
 
 /// How much to fork.
@@ -63,6 +65,8 @@ pub struct SceneOracle {
     /// What the run's own random actions gave: (successful, attempted) handshakes.
     pub random_handshakes_seen: (usize, usize),
     pub eye_contact_after_label: EyeContactAfterLabel,
+    /// The HS-labelled states split by why a handshake is taken or refused.
+    pub handshake_split: HandshakeSplit,
     /// The best policy of each objective ([`objectives_to_print`], or a report's models).
     pub policies: Vec<ObjectivePolicy>,
     /// The evaluator's label of each state (W..HS), in the run's order.
@@ -96,7 +100,11 @@ pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateF
         let world = sim.world().clone();
         let outcome = sim.step(action);
         let state_seed = settings.seed.wrapping_mul(0x1000_0000_01b3) ^ i as u64;
-        out.push(StateForks::measure(&world, Some(label), action, outcome.events, settings.forks, state_seed));
+        let mut forks = StateForks::measure(&world, Some(label), action, outcome.events, settings.forks, state_seed);
+        if label == Action::Handshake {
+            forks.hs_case = Some(HandshakeCase::of(&world));
+        }
+        out.push(forks);
         if outcome.terminal && i + 1 < settings.steps {
             sim.reset();
         }
@@ -128,6 +136,7 @@ pub fn analyse(scene: &str, states: &[StateForks], forks: usize, objectives: &[(
         random_handshake_ratio: hs_after_hs.iter().sum::<f64>() / hs_after_hs.len().max(1) as f64,
         random_handshakes_seen: (tried.iter().filter(|s| s.events.handshake).count(), tried.len()),
         eye_contact_after_label: EyeContactAfterLabel::of(states),
+        handshake_split: HandshakeSplit::of(states),
         policies: objectives.iter().map(|(name, r)| ObjectivePolicy::of(name, *r, states)).collect(),
         labels: states.iter().map(|s| s.label.unwrap_or(Action::Wait)).collect(),
     }

@@ -1,7 +1,7 @@
 //! The oracle's figures as lines for a person: one block per scene, then
 //! the calibration table across scenes with its targets.
 
-use super::targets::{check, check_handshake_ratio};
+use super::targets::{check, check_handshake_ratio, GAP_OVER_MAJORITY_BEFORE};
 use super::SceneOracle;
 use hri_common::Action;
 
@@ -36,6 +36,22 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
         e.after_wait,
         e.ratio()
     ));
+    let split = &o.handshake_split;
+    out.push(format!(
+        "  the {} states labelled HS: handshake rate after HS {:.3}; by the case of the person HS goes to:",
+        split.labelled_hs,
+        split.handshake_rate()
+    ));
+    for r in &split.rows {
+        out.push(format!(
+            "    {:<20} {:>4} states ({:>5.1}%), handshake rate {:.3}, certain either way in {}",
+            r.case.name(),
+            r.states,
+            100.0 * r.states as f64 / split.labelled_hs.max(1) as f64,
+            r.handshake_rate,
+            r.certain
+        ));
+    }
     out.push(format!(
         "  {:<22} {:>28} | {:>6} | {:>23} | {:>5} {:>5} | {:>8}",
         "best policy of",
@@ -59,6 +75,17 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
             f3(q.f1_macro()),
             f3(q.handshake_ratio)
         ));
+    }
+    if let Some(q) = o.policies.iter().find(|q| q.name == "neutral, one-decimal") {
+        // counts[label][chosen]: where the premise's policy and the evaluators part.
+        let rows: Vec<String> = Action::ALL
+            .iter()
+            .map(|l| {
+                let c = q.confusion.counts[l.index()];
+                format!("{} -> {} {} {} {}", l.short_name(), c[0], c[1], c[2], c[3])
+            })
+            .collect();
+        out.push(format!("  neutral, one-decimal: labelled -> chosen W LTH H HS: {}", rows.join("; ")));
     }
     let labels: Vec<String> = Action::ALL
         .iter()
@@ -86,13 +113,19 @@ pub fn calibration_lines(oracles: &[SceneOracle]) -> Vec<String> {
             .collect();
         out.push(format!("| {} | {} | {} |", first.figure, cells.join(" | "), first.target));
     }
+    let gaps: Vec<String> =
+        oracles.iter().map(|o| format!("{:.3}", o.predictability.best.all - o.predictability.majority.all)).collect();
+    out.push(format!(
+        "| best possible minus majority guess, all three | {} | printed, not held (issue 18 asked ≥ {GAP_OVER_MAJORITY_BEFORE}; docs/simulator.md) |",
+        gaps.join(" | ")
+    ));
     let ratios: Vec<String> = oracles.iter().map(|o| format!("{:.3}", o.random_handshake_ratio)).collect();
     out.push(format!("| random policy's handshake ratio | {} | (over the places, below) |", ratios.join(" | ")));
     let pooled = check_handshake_ratio(oracles);
     let mut cells = vec![format!("{:.3}{}", pooled.value, if pooled.met { "" } else { " (not met)" })];
     cells.resize(oracles.len(), String::new());
     out.push(format!("| {} | {} | {} |", pooled.figure, cells.join(" | "), pooled.target));
-    for name in ["neutral, one-decimal", "neutral, half", "direct"] {
+    for name in ["neutral, half", "direct"] {
         let cells: Vec<String> =
             oracles.iter().map(|o| f3(o.policies.iter().find(|q| q.name == name).and_then(|q| q.f1_micro()))).collect();
         out.push(format!(

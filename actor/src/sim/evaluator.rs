@@ -29,15 +29,22 @@ pub fn evaluator_label(frames: &[FrameView]) -> Action {
     let Some(last) = frames.last() else { return Action::Wait };
     let mut best = Action::Wait;
     for p in &last.people {
-        let looked =
-            |v: &FrameView| v.people.iter().any(|q| q.id == p.id && q.facing == Facing::Robot && face_in_frame(v, q));
-        let looking = looked(last) || frames.iter().filter(|v| looked(v)).count() >= 2;
-        let label = person_label(last, p, looking);
+        let label = person_label(last, p, looking(frames, p.id));
         if rank(label) > rank(best) {
             best = label;
         }
     }
     best
+}
+
+/// Whether person `id` is seen looking at the robot in `frames` (a state's,
+/// oldest first): their face turned to it and inside the frame in the last
+/// frame or in at least 2 of them. The one definition of looking: the
+/// evaluator's label and the people's response to the robot both use it.
+pub fn looking(frames: &[FrameView], id: u32) -> bool {
+    let looked =
+        |v: &FrameView| v.people.iter().any(|q| q.id == id && q.facing == Facing::Robot && face_in_frame(v, q));
+    frames.last().is_some_and(|last| looked(last)) || frames.iter().filter(|v| looked(v)).count() >= 2
 }
 
 /// The label one person alone calls for, seen in `view`, `looking` at the robot or not.

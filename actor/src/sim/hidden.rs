@@ -84,16 +84,14 @@ impl HiddenSim {
     }
 }
 
-/// One interaction step of `world`: the action starts, 8 seconds pass (their
-/// views into `frames`), the detector reads the events, people change their
-/// minds. The one definition of a step, for the environment and for the
+/// One interaction step of `world`: the action starts (people respond and
+/// change their minds), 8 seconds pass (their views into `frames`), the
+/// detector reads the events. The one definition of a step, for the environment and for the
 /// oracle's forks alike.
 pub fn step_world(world: &mut World, action: Action, frames: &mut Vec<FrameView>) -> Events {
     let plan = world.begin_step(action);
     run_seconds(world, plan.head, frames);
-    let events = detector::detect_events(frames, plan.handshake_by.is_some());
-    world.end_step(&plan);
-    events
+    detector::detect_events(frames, plan.handshake_by.is_some())
 }
 
 /// Lets `SECONDS_PER_STEP` seconds pass with the head doing `goal`, keeping

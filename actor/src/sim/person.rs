@@ -74,6 +74,8 @@ pub struct PersonPose {
     pub stride: Option<f32>,
     /// The right hand held out (taking the robot's hand).
     pub hand_out: bool,
+    /// Talking this second (the mouth open, in profile to the party).
+    pub speaking: bool,
     pub activity: Activity,
     pub intent: Intent,
     pub look: Appearance,
@@ -126,6 +128,8 @@ pub struct Person {
     pub hand_ticks: u8,
     /// This second's engaged gaze at the robot (drawn each second from engagement).
     pub gazing: bool,
+    /// This second's turn to speak, for a person talking with their party.
+    pub speaking: bool,
     /// Set once the person has shaken the robot's hand.
     pub greeted: bool,
     /// The last action the robot directed at this person, at which step, and
@@ -147,6 +151,39 @@ pub struct Person {
 }
 
 impl Person {
+    /// A person standing at (x, y) with nothing in mind yet: engagement 0, no
+    /// gaze, smile or history, facing +x in profile.
+    pub fn at(id: u32, x: f32, y: f32, intent: Intent, activity: Activity, look: Appearance) -> Person {
+        Person {
+            id,
+            group: None,
+            x,
+            y,
+            goal: (x, y),
+            speed: 1.0,
+            velocity: (0.0, 0.0),
+            intent,
+            activity,
+            engagement: 0.0,
+            attention_ticks: 0,
+            glance_ticks: 0,
+            smile_ticks: 0,
+            hand_ticks: 0,
+            gazing: false,
+            speaking: false,
+            greeted: false,
+            last_action: None,
+            last_targeted_step: 0,
+            repeats: 0,
+            party_centre: None,
+            leave_at: u64::MAX,
+            arrived: false,
+            stride_phase: 0.0,
+            side_sign: 1.0,
+            look,
+        }
+    }
+
     pub fn distance(&self) -> f32 {
         self.x.hypot(self.y)
     }
@@ -164,7 +201,10 @@ impl Person {
             Intent::Passing => true,
             Intent::InFront => false,
             Intent::Lingering => !self.arrived,
-            Intent::Approaching | Intent::Leaving => true,
+            Intent::Approaching => true,
+            // A person answering the robot (looking at it, shaking its hand)
+            // stands for it, even if they then walk on.
+            Intent::Leaving => self.hand_ticks == 0 && self.attention_ticks == 0,
         }
     }
 
@@ -173,12 +213,20 @@ impl Person {
         if self.activity == Activity::Camera {
             return Facing::Covered;
         }
-        if self.attention_ticks > 0 || self.glance_ticks > 0 || self.hand_ticks > 0 || self.gazing {
+        // The response to this step's action first (a look, a handshake)...
+        if self.hand_ticks > 0 || self.attention_ticks > 0 {
             return Facing::Robot;
         }
-        match (self.activity, self.intent) {
-            (Activity::Phone, _) => Facing::Down,
-            (_, Intent::Leaving) => Facing::Away,
+        // ... then someone who decided to go turns away: the frames show the
+        // decision before it changes how they respond to the next action.
+        if self.intent == Intent::Leaving {
+            return Facing::Away;
+        }
+        if self.glance_ticks > 0 || self.gazing {
+            return Facing::Robot;
+        }
+        match self.activity {
+            Activity::Phone => Facing::Down,
             _ => Facing::Side,
         }
     }
@@ -193,6 +241,7 @@ impl Person {
             smiling: self.smile_ticks > 0,
             stride: self.walking().then_some(self.stride_phase),
             hand_out: self.hand_ticks > 0,
+            speaking: self.speaking && self.activity == Activity::Talking && self.facing() == Facing::Side,
             activity: self.activity,
             intent: self.intent,
             look: self.look,

@@ -10,6 +10,7 @@
 use super::background::{centimetres, depth_code, Panorama, DEPTH_NEAR_M};
 use super::camera::{Camera, HeadPose};
 use super::person::{Activity, Facing, PersonPose};
+use super::response::OFFERED_HAND_HEIGHT_M;
 use super::scene_config::{SceneConfig, SensorConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,6 +28,8 @@ pub struct FrameView {
 pub const EYE_SHADE: u8 = 10;
 /// Gray value of a smiling mouth.
 pub const SMILE_SHADE: u8 = 40;
+/// Gray value of a mouth open in speech (talking, in profile).
+pub const MOUTH_SHADE: u8 = 60;
 /// Darkest hair and clothes (so the eyes stay the darkest thing on a person).
 pub const MIN_HAIR_SHADE: u8 = 45;
 
@@ -164,9 +167,21 @@ impl Renderer {
                 canvas.ellipse(hu, hv - 0.2 * ry, rx, 0.85 * ry, hair, q_head);
                 canvas.ellipse(hu, hv + 0.12 * ry, 0.9 * rx, 0.85 * ry, skin, q_head);
                 if p.facing == Facing::Robot {
+                    // Eyes and brows large enough to read at the face detector's
+                    // 4.5 m in a 198-pixel frame (a pixel or two each): the
+                    // attention that decides a response must be visible.
                     for side in [-1.0, 1.0] {
-                        let r = (0.013 * s).max(0.5);
-                        canvas.ellipse(hu + side * 0.033 * s, hv + 0.05 * ry, r, r, EYE_SHADE, q_head);
+                        let r = (0.018 * s).max(0.8);
+                        let eu = hu + side * 0.035 * s;
+                        canvas.rect(
+                            eu - 1.4 * r,
+                            hv - 0.3 * ry - 0.5 * r,
+                            eu + 1.4 * r,
+                            hv - 0.3 * ry + 0.5 * r,
+                            hair,
+                            q_head,
+                        );
+                        canvas.ellipse(eu, hv + 0.05 * ry, r, r, EYE_SHADE, q_head);
                     }
                     let mouth_v = hv + 0.55 * ry;
                     if p.smiling {
@@ -187,9 +202,12 @@ impl Renderer {
                 canvas.ellipse(hu, hv, rx, ry, hair, q_head);
                 let face_u = hu + p.side_sign * 0.35 * rx;
                 canvas.ellipse(face_u, hv + 0.15 * ry, 0.6 * rx, 0.8 * ry, skin, q_head);
+                let mu = hu + p.side_sign * 0.6 * rx;
                 if p.smiling {
-                    let mu = hu + p.side_sign * 0.6 * rx;
                     canvas.lower_half_ellipse(mu, hv + 0.45 * ry, 0.25 * rx, 0.2 * ry, SMILE_SHADE, q_head);
+                } else if p.speaking {
+                    // Talking to the party, face to face: the mouth opens and closes.
+                    canvas.ellipse(mu, hv + 0.5 * ry, 0.16 * rx, 0.14 * ry, MOUTH_SHADE, q_head);
                 }
             }
             Facing::Away => canvas.ellipse(hu, hv, rx, ry, hair, q_head),
@@ -212,8 +230,9 @@ impl Renderer {
             Activity::Free | Activity::Talking => {}
         }
         if p.hand_out {
-            // The right arm reaching to the robot's hand, low and toward the camera.
-            let v = row(0.95);
+            // The right arm reaching to the robot's hand, low and toward the
+            // camera; HS pitches the head so that it is in the frame.
+            let v = row(OFFERED_HAND_HEIGHT_M);
             canvas.rect(u - 0.25 * s, v - 0.05 * s, u + 0.05 * s, v + 0.05 * s, limb, q_hand);
             canvas.ellipse(u + 0.08 * s, v, 0.05 * s, 0.05 * s, p.look.skin, q_hand);
         }

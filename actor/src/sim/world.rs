@@ -4,10 +4,14 @@
 //! it ([`World::begin_step`] draws how people respond), the seconds pass
 //! ([`World::tick`]), and [`World::end_step`] lets people change their minds.
 
-use super::camera::{pitch_towards, HeadPose, FIELD_OF_VIEW, HEAD_PITCH_DOWN, HEAD_YAW_LIMIT, WAIT_PITCH_UP};
-use super::person::{Activity, Appearance, Facing, Intent, Person};
+use super::camera::{
+    pitch_towards, Camera, HeadPose, CAMERA_HEIGHT_M, FIELD_OF_VIEW, HEAD_PITCH_DOWN, HEAD_PITCH_UP, HEAD_YAW_LIMIT,
+    WAIT_PITCH_UP,
+};
+use super::evaluator;
+use super::person::{Activity, Appearance, Intent, Person};
 use super::render::FrameView;
-use super::response::{self as model, zone};
+use super::response::{self as model, Role};
 use super::scene_config::SceneConfig;
 use hri_common::{Action, FRAMES_PER_STATE};
 use rand::{Rng, SeedableRng};
@@ -15,6 +19,10 @@ use rand_chacha::ChaCha8Rng;
 
 /// One frame per second, a state's 8 frames per step (docs/design.md §8).
 pub const SECONDS_PER_STEP: usize = FRAMES_PER_STATE;
+
+/// How far inside the frame's edge the HS action keeps the face, in the
+/// camera's row units (height over distance; a head is about 0.23 m tall).
+const FACE_MARGIN: f32 = 0.12;
 
 /// A counter for something that lasts `s` seconds from the step's first
 /// frame: counters count down at the start of each second, before its frame.
@@ -31,6 +39,9 @@ pub enum HeadGoal {
     Look(HeadPose),
     /// Follow a person's face.
     Track(u32),
+    /// Follow a person, pitched between their face and the robot's offered
+    /// hand (HS), so that the frames show both.
+    Offer(u32),
 }
 
 /// What an action set in motion for one step.
@@ -42,8 +53,25 @@ pub struct StepPlan {
     pub head: HeadGoal,
     /// People who paid attention to the robot because of the action.
     pub attended: Vec<u32>,
+    /// People whom the action fits (their own label is the action).
+    pub fitted: Vec<u32>,
     /// The person who took the robot's hand, if any.
     pub handshake_by: Option<u32>,
+}
+
+/// The person HS would be offered to, as the hidden world knows them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandshakeContext {
+    /// In the camera's view at the state's last frame.
+    pub in_view: bool,
+    /// Standing within reach of the robot's hand.
+    pub in_reach: bool,
+    pub leaving: bool,
+    pub greeted: bool,
+    /// HS offered to them in the steps just before.
+    pub repeats: u8,
+    /// Looking at the robot when the step begins.
+    pub looking: bool,
 }
 
 /// Cloning a world copies its random stream too: [`World::fork`] gives a copy
@@ -60,6 +88,10 @@ pub struct World {
     next_group: u32,
     light_level: f32,
     light_phase: f32,
+    /// The views of the last `SECONDS_PER_STEP` seconds, oldest first: the
+    /// state the robot decides on, which people's response reads (who is seen
+    /// looking, whom the robot addresses) as the evaluator does.
+    recent: Vec<FrameView>,
     rng: ChaCha8Rng,
 }
 
@@ -78,6 +110,7 @@ impl World {
             next_group: 0,
             light_level: 1.0,
             light_phase,
+            recent: Vec::with_capacity(SECONDS_PER_STEP),
             rng,
         }
     }
@@ -100,16 +133,23 @@ impl World {
     /// Empties the place and lets it fill for the configured warm-up, head straight ahead.
     pub fn reset(&mut self) {
         self.people.clear();
+        self.recent.clear();
         self.head = HeadPose::default();
         // The place lives as it does between the robot's steps: people also
         // leave the robot, finish their calls.
-        let idle =
-            StepPlan { action: Action::Wait, target: None, head: HeadGoal::Hold, attended: vec![], handshake_by: None };
+        let idle = StepPlan {
+            action: Action::Wait,
+            target: None,
+            head: HeadGoal::Hold,
+            attended: vec![],
+            fitted: vec![],
+            handshake_by: None,
+        };
         for s in 1..=self.config.episode.warmup_s {
-            self.tick(HeadGoal::Hold);
-            if s % SECONDS_PER_STEP == 0 {
-                self.end_step(&idle);
+            if s % SECONDS_PER_STEP == 1 {
+                self.change_minds(&idle);
             }
+            self.tick(HeadGoal::Hold);
         }
     }
 
@@ -125,42 +165,99 @@ impl World {
         }
     }
 
-    /// Starts a step with `action`: where the head goes, and who responds how.
+    /// The views of the last seconds (the state's frames), oldest first.
+    pub fn recent(&self) -> &[FrameView] {
+        &self.recent
+    }
+
+    /// Each person's label as the evaluator reads it from the state's frames
+    /// (W for anyone the last frame does not show), by index into `people`.
+    fn labels(&self) -> Vec<Action> {
+        let Some(last) = self.recent.last() else { return vec![Action::Wait; self.people.len()] };
+        self.people
+            .iter()
+            .map(|p| match last.people.iter().find(|q| q.id == p.id) {
+                Some(q) => evaluator::person_label(last, q, evaluator::looking(&self.recent, p.id)),
+                None => Action::Wait,
+            })
+            .collect()
+    }
+
+    /// Whether `p` can be sensed and turned to.
+    fn sensed(p: &Person) -> bool {
+        p.distance() <= model::SENSE_RANGE_M && p.bearing().abs() <= HEAD_YAW_LIMIT + FIELD_OF_VIEW / 2.0
+    }
+
+    /// The person the robot turns to for `action` (LTH, H, HS; nobody for W):
+    /// the one the evaluators' label of the state is about, the most engaging
+    /// person in its frames (the nearest labelled HS, else LTH, else H among
+    /// those it senses: HS goes to the one in front who looks, not to whoever
+    /// stands nearest), else the nearest person it senses.
+    pub fn addressed(&self, action: Action) -> Option<u32> {
+        self.addressed_with(action, &self.labels())
+    }
+
+    fn addressed_with(&self, action: Action, labels: &[Action]) -> Option<u32> {
+        if action == Action::Wait {
+            return None;
+        }
+        let nearest = |wanted: &dyn Fn(Action) -> bool| {
+            self.people
+                .iter()
+                .zip(labels)
+                .filter(|(p, l)| Self::sensed(p) && wanted(**l))
+                .min_by(|(a, _), (b, _)| a.distance().total_cmp(&b.distance()))
+                .map(|(p, _)| p.id)
+        };
+        // The person the state's label is about: the most engaging one.
+        let most = [Action::Handshake, Action::LookTowardsHuman, Action::WaveHand]
+            .into_iter()
+            .find_map(|l| nearest(&|x| x == l));
+        most.or_else(|| nearest(&|_| true))
+    }
+
+    /// Starts a step with `action`: where the head goes, who responds how,
+    /// then who changes their mind. Both are drawn before the step's seconds,
+    /// so whatever people decide shows in the frames of the next state.
     pub fn begin_step(&mut self, action: Action) -> StepPlan {
         self.step_count += 1;
         let step = self.step_count;
-        let target = match action {
-            Action::Wait => None,
-            _ => self.nearest_sensed(),
-        };
+        let labels = self.labels();
+        let target = self.addressed_with(action, &labels);
         let head = match (action, target) {
             (Action::Wait, _) => HeadGoal::Look(HeadPose {
                 yaw: self.rng.random_range(-HEAD_YAW_LIMIT..=HEAD_YAW_LIMIT),
                 pitch: self.rng.random_range(HEAD_PITCH_DOWN..=WAIT_PITCH_UP),
             }),
+            (Action::Handshake, Some(id)) => HeadGoal::Offer(id),
             (_, Some(id)) => HeadGoal::Track(id),
-            (_, None) => HeadGoal::Hold,
+            // Nobody to turn to: the head goes back to its rest pose, straight
+            // ahead, where newcomers walk in.
+            (_, None) => HeadGoal::Look(HeadPose::default()),
         };
-        let mut plan = StepPlan { action, target, head, attended: Vec::new(), handshake_by: None };
+        let in_view: Vec<bool> = self
+            .people
+            .iter()
+            .map(|p| p.distance() <= model::SENSE_RANGE_M && Camera::in_view(p.bearing(), self.head.yaw))
+            .collect();
+        let mut plan = StepPlan { action, target, head, attended: Vec::new(), fitted: Vec::new(), handshake_by: None };
         for i in 0..self.people.len() {
             let p = &self.people[i];
-            let targeted = Some(p.id) == target;
-            let d = p.distance();
-            let looking = p.facing() == Facing::Robot;
-            let gain = if targeted {
-                model::attention_gain(action, zone(d), looking)
-            } else if d <= model::SENSE_RANGE_M {
-                model::bystander_gain(action, zone(d))
+            let fits = labels[i] == action;
+            let role = if Some(p.id) == target {
+                Role::Addressed
+            } else if in_view[i] {
+                Role::InView
+            } else if p.distance() <= model::SENSE_RANGE_M {
+                Role::Sensed
             } else {
-                0.0
+                Role::Unreached
             };
+            let targeted = role == Role::Addressed;
             let habit = if targeted { model::habituation(p, action, step) } else { 1.0 };
-            let attend = gain * model::receptiveness(p, action) * habit;
-            let hand = if targeted && action == Action::Handshake {
-                model::handshake_probability(p, looking, step)
-            } else {
-                0.0
-            };
+            let attend = model::attention_probability(action, role, fits, p) * habit;
+            let hand =
+                if targeted && action == Action::Handshake { model::handshake_probability(p, fits, step) } else { 0.0 };
             let (u_attend, u_smile, u_hand, u_hand_smile) = (
                 self.rng.random::<f32>(),
                 self.rng.random::<f32>(),
@@ -170,14 +267,21 @@ impl World {
             let (dur, smile_dur) =
                 (for_seconds(self.rng.random_range(3..=6u8)), for_seconds(self.rng.random_range(2..=4u8)));
             let p = &mut self.people[i];
+            let answered = u_attend < attend || u_hand < hand;
+            if fits {
+                plan.fitted.push(p.id);
+            }
             if u_attend < attend {
                 p.attention_ticks = p.attention_ticks.max(dur);
                 p.engagement = (p.engagement + model::engagement_gain(action)).min(1.0);
-                if u_smile < model::smile_given_attention(p.engagement) {
+                // A look around is not meant for anyone: whoever notices it is puzzled.
+                if u_smile < model::smile_given_attention(fits && action != Action::Wait) {
                     p.smile_ticks = p.smile_ticks.max(smile_dur);
                 }
                 plan.attended.push(p.id);
-            } else {
+            } else if p.intent != Intent::InFront {
+                // Someone who came to the robot stays as engaged until they go
+                // (a decision the frames show); interest elsewhere fades.
                 p.engagement *= model::ENGAGEMENT_DECAY;
             }
             if u_hand < hand {
@@ -189,34 +293,47 @@ impl World {
                 }
                 plan.handshake_by = Some(p.id);
             }
-            if targeted {
+            // Habituation counts the interactions in a row (6.4: "after few
+            // seconds of interaction"): an action the person did not answer
+            // starts the count again.
+            if targeted && answered {
                 p.repeats = model::repeats_before(p, action, step);
                 p.last_action = Some(action);
                 p.last_targeted_step = step;
+            } else if targeted {
+                (p.last_action, p.repeats) = (None, 0);
             }
         }
+        self.change_minds(&plan);
         plan
     }
 
-    /// After the step's seconds: people decide to come over, to leave, to put the phone away.
-    pub fn end_step(&mut self, plan: &StepPlan) {
+    /// People decide to come over, to leave, to put the phone away: at the
+    /// start of a step, after they responded to its action, so that the
+    /// frames of the next state show the change before it changes how they
+    /// respond (a person who decided to leave turns away inside them, and
+    /// answers the next action as someone leaving).
+    fn change_minds(&mut self, plan: &StepPlan) {
         for i in 0..self.people.len() {
             let (u_approach, u_leave, u_busy) =
                 (self.rng.random::<f32>(), self.rng.random::<f32>(), self.rng.random::<f32>());
             let spot = self.front_spot(0);
             let exit = self.exit_for(i);
             let p = &mut self.people[i];
-            if plan.handshake_by == Some(p.id) {
-                p.greeted = true;
-            }
-            if plan.attended.contains(&p.id) && u_approach < model::approach_after_attention(p) {
+            let just_greeted = plan.handshake_by == Some(p.id);
+            let fitted = plan.attended.contains(&p.id) && plan.fitted.contains(&p.id);
+            if plan.attended.contains(&p.id) && u_approach < model::approach_after_attention(p, fitted) {
                 p.intent = Intent::Approaching;
                 p.goal = spot;
                 p.group = None;
             }
-            if p.intent == Intent::InFront && u_leave < model::leave_in_front(p) {
+            let leaves = if just_greeted { model::LEAVES_AFTER_GREETING } else { model::leave_in_front(p) };
+            if (p.intent == Intent::InFront || just_greeted) && u_leave < leaves {
                 p.intent = Intent::Leaving;
                 p.goal = exit;
+            }
+            if just_greeted {
+                p.greeted = true;
             }
             if matches!(p.activity, Activity::Phone | Activity::Camera) && u_busy < model::BUSY_ENDS {
                 p.activity = Activity::Free;
@@ -251,6 +368,8 @@ impl World {
                 p.smile_ticks = smile;
             }
             p.gazing = draws[2] < model::gaze_per_second(p);
+            // Talkers take turns: each second, each speaks or listens.
+            p.speaking = draws[4] < 0.5;
             if p.walking() {
                 p.stride_phase += 2.1 + draws[3];
             }
@@ -266,6 +385,9 @@ impl World {
                         p.goal = exit;
                     }
                 }
+                // Whoever answers the robot (a look, a handshake) stays for
+                // it, even if they then walk on.
+                Intent::Leaving if p.hand_ticks > 0 || p.attention_ticks > 0 => {}
                 Intent::Approaching | Intent::Lingering | Intent::Leaving => {
                     let (dx, dy) = (p.goal.0 - p.x, p.goal.1 - p.y);
                     let dist = dx.hypot(dy);
@@ -307,26 +429,48 @@ impl World {
         match goal {
             HeadGoal::Hold => {}
             HeadGoal::Look(h) => self.head = h,
-            HeadGoal::Track(id) => {
+            HeadGoal::Track(id) | HeadGoal::Offer(id) => {
                 if let Some(p) = self.people.iter().find(|p| p.id == id) {
-                    self.head = HeadPose {
-                        yaw: p.bearing().clamp(-HEAD_YAW_LIMIT, HEAD_YAW_LIMIT),
-                        pitch: pitch_towards(p.face_height(), p.distance()),
+                    let d = p.distance();
+                    let pitch = match goal {
+                        // Halfway between the face and the hand: both in the
+                        // frame for anyone within reach (57 degrees of view).
+                        HeadGoal::Offer(_) => {
+                            // Rows are linear in height over distance (camera.rs), and
+                            // the frame spans the field of view in those units.
+                            let rise = |z: f32| (z - CAMERA_HEIGHT_M) / d.max(0.2);
+                            let face = rise(p.face_height());
+                            let halfway = (face + rise(model::OFFERED_HAND_HEIGHT_M)) / 2.0;
+                            // The face first: kept inside the frame, a head's height from its edge.
+                            let t = halfway.max(face - (FIELD_OF_VIEW / 2.0 - FACE_MARGIN));
+                            t.atan().clamp(HEAD_PITCH_DOWN, HEAD_PITCH_UP)
+                        }
+                        _ => pitch_towards(p.face_height(), d),
                     };
+                    self.head = HeadPose { yaw: p.bearing().clamp(-HEAD_YAW_LIMIT, HEAD_YAW_LIMIT), pitch };
                 }
             }
         }
+        if self.recent.len() == SECONDS_PER_STEP {
+            self.recent.remove(0);
+        }
+        let view = self.view();
+        self.recent.push(view);
     }
 
-    /// The nearest person the robot can sense and turn to.
-    fn nearest_sensed(&self) -> Option<u32> {
-        self.people
-            .iter()
-            .filter(|p| {
-                p.distance() <= model::SENSE_RANGE_M && p.bearing().abs() <= HEAD_YAW_LIMIT + FIELD_OF_VIEW / 2.0
-            })
-            .min_by(|a, b| a.distance().total_cmp(&b.distance()))
-            .map(|p| p.id)
+    /// What decides a handshake offered now: the person HS would go to, in
+    /// the state the robot decides on (the oracle's split of refusals).
+    pub fn handshake_context(&self) -> Option<HandshakeContext> {
+        let id = self.addressed(Action::Handshake)?;
+        let p = self.people.iter().find(|p| p.id == id)?;
+        Some(HandshakeContext {
+            in_view: Camera::in_view(p.bearing(), self.head.yaw),
+            in_reach: !p.walking() && model::in_front_of_robot(p.x, p.y),
+            leaving: p.intent == Intent::Leaving,
+            greeted: p.greeted,
+            repeats: model::repeats_before(p, Action::Handshake, self.step_count + 1),
+            looking: evaluator::looking(&self.recent, p.id),
+        })
     }
 
     /// Where someone coming to the robot stops: in front of it, within reach.
@@ -367,33 +511,12 @@ impl World {
         let side_sign = if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
         let id = self.next_id;
         self.next_id += 1;
-        Person {
-            id,
-            group: None,
-            x,
-            y,
-            goal: (x, y),
-            speed,
-            velocity: (0.0, 0.0),
-            intent,
-            activity,
-            engagement,
-            attention_ticks: 0,
-            glance_ticks: 0,
-            smile_ticks: 0,
-            hand_ticks: 0,
-            gazing: false,
-            greeted: false,
-            last_action: None,
-            last_targeted_step: 0,
-            repeats: 0,
-            party_centre: None,
-            leave_at: u64::MAX,
-            arrived: false,
-            stride_phase: self.rng.random_range(0.0..std::f32::consts::TAU),
-            side_sign,
-            look,
-        }
+        let mut p = Person::at(id, x, y, intent, activity, look);
+        p.engagement = engagement;
+        p.speed = speed;
+        p.side_sign = side_sign;
+        p.stride_phase = self.rng.random_range(0.0..std::f32::consts::TAU);
+        p
     }
 
     fn spawn_party(&mut self) {
@@ -486,12 +609,18 @@ mod tests {
         World::new(c, seed)
     }
 
-    /// One engaged, free person standing in front of the robot.
+    /// One engaged, free person standing in front of the robot, too tall for
+    /// a level camera to see their face (so the evaluators' label is LTH, and
+    /// stays LTH when they look at the robot); the state's frames recorded.
     fn visitor(world: &mut World) -> u32 {
-        let mut p = world.new_person(0.0, 1.0, Intent::InFront, Activity::Free);
-        p.engagement = 0.8;
+        // Sitting there a while (not standing in front, who may leave at any step).
+        let mut p = world.new_person(0.0, 1.0, Intent::Lingering, Activity::Free);
+        (p.engagement, p.look.height, p.arrived) = (0.8, 1.9, true);
         let id = p.id;
         world.people.push(p);
+        for _ in 0..SECONDS_PER_STEP {
+            world.tick(HeadGoal::Hold);
+        }
         id
     }
 
@@ -508,7 +637,9 @@ mod tests {
                 for _ in 0..SECONDS_PER_STEP {
                     w.tick(plan.head);
                 }
-                w.people[0].engagement = 0.8; // keep engagement fixed: only habituation varies
+                // Keep the visitor as they were (engaged, sitting there): only habituation varies.
+                let p = &mut w.people[0];
+                (p.engagement, p.intent, p.x, p.y, p.goal) = (0.8, Intent::Lingering, 0.0, 1.0, (0.0, 1.0));
                 plan.attended.contains(&id)
             };
             first += attended(&mut w, Action::LookTowardsHuman) as usize;
@@ -518,11 +649,134 @@ mod tests {
             attended(&mut w, Action::WaveHand);
             after_break += attended(&mut w, Action::LookTowardsHuman) as usize;
         }
-        // Expected: 0.95 at first (LTH fits a person in front), 0.1^3 of that
-        // at the 4th in a row, back after the break.
-        assert!((360..=395).contains(&first), "{first}");
+        // Expected: 0.99 at first (LTH fits a person in front who is not seen
+        // looking), 0.01^3 of that at the 4th in a row, back after the break.
+        assert!((380..=400).contains(&first), "{first}");
         assert!(fourth * 4 < first, "{fourth} vs {first}");
         assert!(after_break * 10 > first * 7, "{after_break} vs {first}");
+    }
+
+    /// A person standing at (x, y), `height` tall, with `engagement`: in
+    /// front of the robot (`Intent::InFront`, who may decide to leave at any
+    /// step) or, with `stays`, for a while (lingering there).
+    fn standing(world: &mut World, x: f32, y: f32, height: f32, engagement: f32, activity: Activity) -> u32 {
+        standing_as(world, x, y, height, engagement, activity, false)
+    }
+
+    fn standing_as(
+        w: &mut World,
+        x: f32,
+        y: f32,
+        height: f32,
+        engagement: f32,
+        activity: Activity,
+        stays: bool,
+    ) -> u32 {
+        let mut p = w.new_person(x, y, if stays { Intent::Lingering } else { Intent::InFront }, activity);
+        (p.look.height, p.engagement, p.arrived) = (height, engagement, stays);
+        let id = p.id;
+        w.people.push(p);
+        id
+    }
+
+    fn run_step(w: &mut World, a: Action) -> StepPlan {
+        let plan = w.begin_step(a);
+        for _ in 0..SECONDS_PER_STEP {
+            w.tick(plan.head);
+        }
+        plan
+    }
+
+    fn label_of(w: &World, id: u32) -> Action {
+        let last = w.recent().last().unwrap();
+        let pose = last.people.iter().find(|q| q.id == id).unwrap();
+        evaluator::person_label(last, pose, evaluator::looking(w.recent(), id))
+    }
+
+    #[test]
+    fn hs_goes_to_the_person_the_label_is_about() {
+        let mut w = quiet_world(1);
+        // Nearer: busy with a phone, not looking. Further: engaged, looking.
+        let busy = standing(&mut w, 0.3, 0.8, 1.7, 0.1, Activity::Phone);
+        let looking = standing(&mut w, -0.3, 1.15, 1.7, 0.8, Activity::Free);
+        for _ in 0..SECONDS_PER_STEP {
+            w.tick(HeadGoal::Hold);
+        }
+        assert_eq!(evaluator::evaluator_label(w.recent()), Action::Handshake);
+        assert_eq!((label_of(&w, busy), label_of(&w, looking)), (Action::Wait, Action::Handshake));
+        for a in [Action::Handshake, Action::LookTowardsHuman, Action::WaveHand] {
+            assert_eq!(w.addressed(a), Some(looking), "{a:?}");
+        }
+        assert_eq!(w.handshake_context().map(|c| (c.in_reach, c.looking)), Some((true, true)));
+        assert_eq!(w.begin_step(Action::Handshake).target, Some(looking));
+    }
+
+    #[test]
+    fn lth_h_and_hs_bring_the_addressed_face_into_the_frame() {
+        for (x, y, height) in [(0.0, 0.7, 1.9), (0.4, 1.0, 1.6), (-2.0, 3.0, 1.75), (3.0, 3.5, 1.7), (0.6, 0.75, 1.85)]
+        {
+            for a in [Action::LookTowardsHuman, Action::WaveHand, Action::Handshake] {
+                let mut w = quiet_world(2);
+                w.head = HeadPose { yaw: -0.9, pitch: -0.15 };
+                let id = standing_as(&mut w, x, y, height, 0.1, Activity::Free, true);
+                for _ in 0..SECONDS_PER_STEP {
+                    w.tick(HeadGoal::Hold);
+                }
+                let plan = run_step(&mut w, a);
+                assert_eq!(plan.target, Some(id));
+                let last = w.recent().last().unwrap();
+                let p = last.people.iter().find(|q| q.id == id).unwrap();
+                assert!(
+                    crate::sim::detector::face_in_frame(last, p),
+                    "{a:?} at ({x}, {y}), {height} m: {:?}",
+                    last.head
+                );
+                if a == Action::Handshake && model::in_front_of_robot(x, y) && height < 1.8 {
+                    // The offered hand too, where the face leaves room for it.
+                    assert!(Camera::sees(last.head, x, y, model::OFFERED_HAND_HEIGHT_M), "hand at ({x}, {y})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_decision_to_leave_shows_in_the_frames_before_it_changes_the_response() {
+        let mut seen = 0;
+        for seed in 0..60 {
+            let mut w = quiet_world(seed);
+            let id = standing(&mut w, 0.0, 1.1, 1.7, 0.8, Activity::Free);
+            for _ in 0..SECONDS_PER_STEP {
+                w.tick(HeadGoal::Hold);
+            }
+            assert_eq!(label_of(&w, id), Action::Handshake, "looking, in front");
+            let plan = w.begin_step(Action::Handshake);
+            let p = w.people.iter().find(|p| p.id == id).unwrap();
+            if plan.handshake_by != Some(id) || p.intent != Intent::Leaving {
+                continue;
+            }
+            seen += 1;
+            // The decision is taken with the handshake, before the step's
+            // seconds: its frames (the next state) show the person turning
+            // away and walking, and the evaluators label them W.
+            for _ in 0..SECONDS_PER_STEP {
+                w.tick(plan.head);
+            }
+            // (They may be out of the room by the last frame.)
+            let shown: Vec<_> =
+                w.recent().iter().filter_map(|v| v.people.iter().find(|q| q.id == id).copied()).collect();
+            let last = shown.last().unwrap();
+            assert_eq!(last.facing, crate::sim::person::Facing::Away);
+            assert!(last.stride.is_some());
+            assert_eq!(evaluator::evaluator_label(w.recent()), Action::Wait);
+            // Only then does it change the response: the next action meets someone going away.
+            if let Some(p) = w.people.iter().find(|p| p.id == id) {
+                for a in [Action::LookTowardsHuman, Action::WaveHand, Action::Handshake] {
+                    assert!(model::attention_probability(a, Role::Addressed, false, p) <= model::IGNORES);
+                }
+            }
+        }
+        // 0.99 take the hand and 0.9 of them walk on: most seeds show it.
+        assert!(seen >= 40, "{seen} of 60");
     }
 
     #[test]

@@ -45,6 +45,10 @@ struct Cli {
     /// is saved after every episode.
     #[arg(long)]
     state: Option<PathBuf>,
+    /// The frame ceiling of this profile's test set (the JSON of
+    /// `hri-frame-ceiling --json`), printed beside Pnet in Table 1.
+    #[arg(long)]
+    frame_ceiling: Option<PathBuf>,
     /// Print the profile's settings as TOML and exit.
     #[arg(long)]
     print_profile: bool,
@@ -80,6 +84,7 @@ fn run(cli: Cli) -> Result<()> {
         backend,
         models: cli.models,
         state: cli.state,
+        frame_ceiling: cli.frame_ceiling,
     };
     let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
     println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());

@@ -359,7 +359,9 @@ fn table1(md: &mut String, r: &ReportResults) {
     let _ = writeln!(md, "## Table 1: Pnet accuracy on the test set (%)\n");
     let _ = writeln!(
         md,
-        "Pnet of Qnet_im after the last episode, predicting e(t+1) from s(t) and the test set's random a(t).\n"
+        "Pnet of Qnet_im after the last episode, predicting e(t+1) from s(t) and the test set's random a(t). The frame \
+         ceiling is the paper's Pnet trained supervised with Adam on fresh random-policy steps until a validation set \
+         stopped improving: what the frames let a Pnet learn. The oracle knows the hidden world too.\n"
     );
     let best = |i: usize| {
         r.oracle.as_ref().map_or("-".to_string(), |o| {
@@ -367,9 +369,14 @@ fn table1(md: &mut String, r: &ReportResults) {
             format!("{:.1}", 100.0 * if i == 0 { b.all } else { b.events[i - 1] })
         })
     };
+    let frames = |i: usize| {
+        r.frame_ceiling.as_ref().map_or("-".to_string(), |c| {
+            format!("{:.1}", 100.0 * if i == 0 { c.test.all } else { c.test.events[i - 1] })
+        })
+    };
     let _ = writeln!(
         md,
-        "| events | ours (paper) | always the most common outcome | best possible (the oracle) |\n| --- | --- | --- | --- |"
+        "| events | ours (paper) | always the most common outcome | frame ceiling (`hri-frame-ceiling`) | best possible (the oracle) |\n| --- | --- | --- | --- | --- |"
     );
     let get = |i: usize, majority: bool| {
         r.over_seeds("qnet_im", |m| {
@@ -384,10 +391,11 @@ fn table1(md: &mut String, r: &ReportResults) {
     for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
         let _ = writeln!(
             md,
-            "| {name} | {} ({}) | {} | {} |",
+            "| {name} | {} ({}) | {} | {} | {} |",
             pct(get(i, false)),
             paper::PNET_ACCURACY[i],
             pct(get(i, true)),
+            frames(i),
             best(i)
         );
     }

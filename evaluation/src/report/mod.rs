@@ -76,6 +76,9 @@ pub struct ReportRun {
     /// A folder to keep the run state in ([`run_state`]): the report folder
     /// is filled from it first and it is saved after every episode.
     pub state: Option<PathBuf>,
+    /// The JSON `hri-frame-ceiling --json` wrote for this profile's test set:
+    /// its figures stand beside Pnet's in Table 1.
+    pub frame_ceiling: Option<PathBuf>,
 }
 
 /// Counts the report's stages so that progress lines say how far it is.
@@ -144,6 +147,15 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     } else {
         None
     };
+    let frame_ceiling = match &run.frame_ceiling {
+        Some(path) => Some(crate::frame_ceiling::load_for(
+            path,
+            profile.frame_size,
+            profile.data_seed,
+            profile.test_steps_per_scene,
+        )?),
+        None => None,
+    };
     let data_seconds = t.elapsed().as_secs_f64();
     info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
 
@@ -206,6 +218,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         seeds,
         durations: Durations { data: data_seconds, training, evaluation, evaluation_measured, total: 0.0 },
         oracle,
+        frame_ceiling,
     };
     progress.stage("writing figures and REPORT.md");
     let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;

@@ -198,6 +198,10 @@ pub struct ReportResults {
     /// (no hidden world to fork) and in reports made before the oracle.
     #[serde(default)]
     pub oracle: Option<super::ceilings::ReportOracle>,
+    /// The frame ceiling measured on the same test set (`hri-frame-ceiling`,
+    /// given with `--frame-ceiling`); `None` when none was given.
+    #[serde(default)]
+    pub frame_ceiling: Option<crate::frame_ceiling::FrameCeiling>,
 }
 
 /// Mean and (sample) standard deviation of the defined values; `None` when none is.
@@ -262,6 +266,7 @@ mod tests {
             seeds: vec![],
             durations: Durations::default(),
             oracle: None,
+            frame_ceiling: None,
         };
         assert_eq!(r.label("qnet_im"), "Qnet_im");
         assert_eq!(r.label("qnet_d"), "Qnet_d");

@@ -4,7 +4,7 @@
 
 use super::candle::{CandleBackend, CandleBatch};
 use super::{BackendState, LearnerBackend};
-use crate::config::{PnetLoss, RmsPropConfig};
+use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::{LearnerError, Result};
 use crate::replay_memory::Transition;
 use hri_common::model::Stream;
@@ -137,6 +137,10 @@ impl LearnerBackend for AnyBackend {
 
     fn pnet_sgd_step(&mut self, batch: &AnyBatch, lr: f64, loss: PnetLoss) -> Result<f32> {
         with_batch!(self, batch, b, x => b.pnet_sgd_step(x, lr, loss))
+    }
+
+    fn pnet_adam_step(&mut self, batch: &AnyBatch, adam: &AdamConfig) -> Result<f32> {
+        with_batch!(self, batch, b, x => b.pnet_adam_step(x, adam))
     }
 
     fn pnet_predict(&self, batch: &AnyBatch) -> Result<Vec<[f32; NUM_EVENTS]>> {

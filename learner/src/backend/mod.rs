@@ -15,7 +15,7 @@ pub mod libtorch;
 
 pub use choice::{AnyBackend, BackendChoice, BackendKind};
 
-use crate::config::{PnetLoss, RmsPropConfig};
+use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::Result;
 use crate::replay_memory::Transition;
 use hri_common::model::{Stream, TensorMap};
@@ -56,6 +56,11 @@ pub trait LearnerBackend {
     /// transition and event) before the step, whatever the reduction, so
     /// that losses compare across settings.
     fn pnet_sgd_step(&mut self, batch: &Self::Batch, lr: f64, loss: PnetLoss) -> Result<f32>;
+
+    /// One Adam step of Pnet on the BCE averaged over the minibatch and the
+    /// events (the frame ceiling's optimiser; the first call starts Adam's
+    /// moments at zero); returns the mean BCE before the step.
+    fn pnet_adam_step(&mut self, batch: &Self::Batch, adam: &AdamConfig) -> Result<f32>;
 
     /// ê(t+1) = Pnet(s, a) for each transition.
     fn pnet_predict(&self, batch: &Self::Batch) -> Result<Vec<[f32; NUM_EVENTS]>>;

@@ -4,14 +4,14 @@
 pub mod optim;
 
 use super::{BackendState, LearnerBackend};
-use crate::config::{PnetLoss, RmsPropConfig};
+use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::Result;
 use crate::replay_memory::Transition;
 use candle_core::{DType, Device, Tensor};
 use hri_common::model::input::{frames_tensor, one_hot};
 use hri_common::model::{DualQnet, Modality, NetKind, NetParams, Pnet, Stream, TrunkDims};
 use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
-use optim::{sgd_step, CentredRmsProp};
+use optim::{sgd_step, Adam, CentredRmsProp};
 
 /// Pnet, the learning Qnet, the target Qnet and one RMSprop per Qnet stream.
 pub struct CandleBackend {
@@ -23,6 +23,8 @@ pub struct CandleBackend {
     target: DualQnet,
     /// Indexed like [`Stream::BOTH`].
     rmsprop: [CentredRmsProp; 2],
+    /// Pnet's Adam, made by the first Adam step (the frame ceiling only).
+    pnet_adam: Option<Adam>,
 }
 
 /// A minibatch as tensors: frames `[B, 8, S, S]`, actions `[B, 1]` (u32) and one-hot, events `[B, 3]`.
@@ -66,7 +68,15 @@ impl CandleBackend {
             qnet_params,
             target_params,
             rmsprop,
+            pnet_adam: None,
         })
+    }
+
+    /// Pnet's BCE(e, Pnet(s, a)) per transition and event, written on the
+    /// logits, stable for large |z|: max(z, 0) - z y + log(1 + exp(-|z|)).
+    fn pnet_bce(&self, b: &CandleBatch) -> Result<Tensor> {
+        let z = self.pnet.logits(&b.gray, &b.actions_one_hot)?;
+        Ok(((z.relu()? - (&z * &b.events)?)? + ((z.abs()?.neg()?.exp()? + 1.0)?.log()?))?)
     }
 
     /// The learning Qnet (what the actors act with).
@@ -109,10 +119,7 @@ impl LearnerBackend for CandleBackend {
     }
 
     fn pnet_sgd_step(&mut self, b: &CandleBatch, lr: f64, reduction: PnetLoss) -> Result<f32> {
-        let z = self.pnet.logits(&b.gray, &b.actions_one_hot)?;
-        // BCE(y, sigmoid(z)) written on the logits, stable for large |z|:
-        // max(z, 0) - z y + log(1 + exp(-|z|)).
-        let per = ((z.relu()? - (&z * &b.events)?)? + ((z.abs()?.neg()?.exp()? + 1.0)?.log()?))?;
+        let per = self.pnet_bce(b)?;
         let mean = per.mean_all()?;
         let loss = match reduction {
             PnetLoss::Mean => mean.clone(),
@@ -122,6 +129,16 @@ impl LearnerBackend for CandleBackend {
         };
         let grads = loss.backward()?;
         sgd_step(&self.pnet_params.vars(), &grads, lr)?;
+        Ok(mean.to_scalar::<f32>()?)
+    }
+
+    fn pnet_adam_step(&mut self, b: &CandleBatch, adam: &AdamConfig) -> Result<f32> {
+        let mean = self.pnet_bce(b)?.mean_all()?;
+        let grads = mean.backward()?;
+        if self.pnet_adam.is_none() {
+            self.pnet_adam = Some(Adam::new(self.pnet_params.vars())?);
+        }
+        self.pnet_adam.as_mut().expect("made above").step(&grads, adam)?;
         Ok(mean.to_scalar::<f32>()?)
     }
 

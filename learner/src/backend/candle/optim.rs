@@ -1,7 +1,7 @@
 //! Optimisers over candle variables: plain SGD for Pnet and DQN's centred
 //! RMSprop for each Qnet stream.
 
-use crate::config::RmsPropConfig;
+use crate::config::{AdamConfig, RmsPropConfig};
 use crate::error::Result;
 use candle_core::backprop::GradStore;
 use candle_core::{Tensor, Var};
@@ -15,6 +15,35 @@ pub fn sgd_step(vars: &[(String, Var)], grads: &GradStore, lr: f64) -> Result<()
         }
     }
     Ok(())
+}
+
+/// Adam over candle variables ([`AdamConfig`] has the formula).
+pub struct Adam {
+    vars: Vec<(String, Var)>,
+    m: Vec<Tensor>,
+    v: Vec<Tensor>,
+    t: i32,
+}
+
+impl Adam {
+    pub fn new(vars: Vec<(String, Var)>) -> Result<Adam> {
+        let m = vars.iter().map(|(_, v)| v.as_tensor().zeros_like()).collect::<candle_core::Result<Vec<_>>>()?;
+        Ok(Adam { v: m.clone(), m, vars, t: 0 })
+    }
+
+    pub fn step(&mut self, grads: &GradStore, cfg: &AdamConfig) -> Result<()> {
+        self.t += 1;
+        let (c1, c2) = (1.0 - cfg.beta1.powi(self.t), 1.0 - cfg.beta2.powi(self.t));
+        for (i, (_, var)) in self.vars.iter().enumerate() {
+            let Some(d) = grads.get(var.as_tensor()) else { continue };
+            self.m[i] = ((&self.m[i] * cfg.beta1)? + (d * (1.0 - cfg.beta1))?)?;
+            self.v[i] = ((&self.v[i] * cfg.beta2)? + (d.sqr()? * (1.0 - cfg.beta2))?)?;
+            let denom = ((&self.v[i] / c2)?.sqrt()? + cfg.epsilon)?;
+            let step = (((&self.m[i] / c1)? / denom)? * cfg.lr)?;
+            var.set(&(var.as_tensor() - step)?)?;
+        }
+        Ok(())
+    }
 }
 
 /// DQN's centred RMSprop (MDQN `NeuralQLearner.lua`), per variable:
@@ -97,6 +126,33 @@ impl CentredRmsProp {
 mod tests {
     use super::*;
     use candle_core::Device;
+
+    /// Three Adam steps on a constant gradient, against the formula in f64.
+    #[test]
+    fn adam_follows_the_formula() {
+        let (theta0, c) = ([0.5f64, -1.0, 2.0], [0.3f64, -2.0, 0.0]);
+        let cfg = AdamConfig { lr: 0.1, beta1: 0.9, beta2: 0.999, epsilon: 1e-8 };
+        let v = Var::from_vec(theta0.map(|x| x as f32).to_vec(), 3, &Device::Cpu).unwrap();
+        let ct = Tensor::from_vec(c.map(|x| x as f32).to_vec(), 3, &Device::Cpu).unwrap();
+        let mut opt = Adam::new(vec![("w".into(), v.clone())]).unwrap();
+        let (mut th, mut m, mut s) = (theta0, [0.0f64; 3], [0.0f64; 3]);
+        for t in 1..=3 {
+            let grads = (v.as_tensor() * &ct).unwrap().sum_all().unwrap().backward().unwrap();
+            opt.step(&grads, &cfg).unwrap();
+            for i in 0..3 {
+                m[i] = 0.9 * m[i] + 0.1 * c[i];
+                s[i] = 0.999 * s[i] + 0.001 * c[i] * c[i];
+                let (mh, sh) = (m[i] / (1.0 - 0.9f64.powi(t)), s[i] / (1.0 - 0.999f64.powi(t)));
+                th[i] -= 0.1 * mh / (sh.sqrt() + 1e-8);
+            }
+        }
+        let got = v.as_tensor().to_vec1::<f32>().unwrap();
+        for i in 0..3 {
+            assert!((got[i] as f64 - th[i]).abs() < 1e-5, "{i}: {} vs {}", got[i], th[i]);
+        }
+        // Adam's first steps are lr in size, whatever the gradient's scale.
+        assert!((th[0] - (0.5 - 0.3)).abs() < 1e-6 && th[2] == 2.0);
+    }
 
     /// Two steps on a hand-made gradient, against the formula evaluated in f64:
     /// loss = sum(c * θ) has the constant gradient c.

@@ -12,7 +12,7 @@ pub mod nets;
 mod parity_tests;
 
 use super::{BackendState, LearnerBackend};
-use crate::config::{PnetLoss, RmsPropConfig};
+use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::{LearnerError, Result};
 use crate::replay_memory::Transition;
 use hri_common::model::{NetKind, NetParams, Stream, TensorMap, TrunkDims};
@@ -99,6 +99,13 @@ pub struct TchBackend {
     /// RMSprop's g and g2 for every Qnet tensor, indexed like `qnet.tensors`.
     g: Vec<Tensor>,
     g2: Vec<Tensor>,
+    /// Pnet's Adam moments and step count, made by the first Adam step (the frame ceiling only).
+    pnet_adam: Option<(Vec<Tensor>, Vec<Tensor>, i32)>,
+}
+
+/// Optimiser state for every tensor of `n`: zeros like each, outside the graph.
+fn zeros(n: &Net) -> Result<Vec<Tensor>> {
+    n.tensors.iter().map(|t| Ok(t.f_zeros_like()?.f_set_requires_grad(false)?)).collect()
 }
 
 /// A minibatch on the device.
@@ -132,9 +139,6 @@ impl TchBackend {
         let pnet = NetParams::new(NetKind::Pnet, dims, seed.wrapping_mul(2))?.export()?;
         let qnet = NetParams::new(NetKind::Qnet, dims, seed.wrapping_mul(2).wrapping_add(1))?.export()?;
         let qnet_net = Net::from_map(NetKind::Qnet, &dims, &qnet, device, true, cl, "initial qnet")?;
-        let zeros = |n: &Net| -> Result<Vec<Tensor>> {
-            n.tensors.iter().map(|t| Ok(t.f_zeros_like()?.f_set_requires_grad(false)?)).collect()
-        };
         Ok(TchBackend {
             device,
             channels_last: cl,
@@ -142,6 +146,7 @@ impl TchBackend {
             target: Net::from_map(NetKind::Qnet, &dims, &qnet, device, false, cl, "initial qnet")?,
             g: zeros(&qnet_net)?,
             g2: zeros(&qnet_net)?,
+            pnet_adam: None,
             qnet: qnet_net,
         })
     }
@@ -191,6 +196,13 @@ impl TchBackend {
         Ok(x)
     }
 
+    /// Pnet's BCE per transition and event, the candle backend's stable form:
+    /// max(z, 0) - z y + log(1 + exp(-|z|)).
+    fn pnet_bce(&self, b: &TchBatch) -> Result<Tensor> {
+        let z = pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?;
+        Ok(z.f_relu()?.f_sub(&z.f_mul(&b.events)?)?.f_add(&z.f_abs()?.f_neg()?.f_exp()?.f_add_scalar(1.0)?.f_log()?)?)
+    }
+
     fn zero_grads(net: &mut Net, which: &[usize]) {
         for &i in which {
             net.tensors[i].zero_grad();
@@ -238,12 +250,7 @@ impl LearnerBackend for TchBackend {
     fn pnet_sgd_step(&mut self, b: &TchBatch, lr: f64, reduction: PnetLoss) -> Result<f32> {
         let all: Vec<usize> = (0..self.pnet.tensors.len()).collect();
         Self::zero_grads(&mut self.pnet, &all);
-        let z = pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?;
-        // The candle backend's stable BCE: max(z, 0) - z y + log(1 + exp(-|z|)).
-        let per = z
-            .f_relu()?
-            .f_sub(&z.f_mul(&b.events)?)?
-            .f_add(&z.f_abs()?.f_neg()?.f_exp()?.f_add_scalar(1.0)?.f_log()?)?;
+        let per = self.pnet_bce(b)?;
         let loss = match reduction {
             PnetLoss::Mean => per.f_mean(Kind::Float)?,
             // Mean over the events (eq. 8), summed over the minibatch: the
@@ -257,6 +264,29 @@ impl LearnerBackend for TchBackend {
             let _ = t.f_sub_(&step)?;
         }
         Ok(host(&per.f_mean(Kind::Float)?)?.data[0])
+    }
+
+    fn pnet_adam_step(&mut self, b: &TchBatch, adam: &AdamConfig) -> Result<f32> {
+        let all: Vec<usize> = (0..self.pnet.tensors.len()).collect();
+        Self::zero_grads(&mut self.pnet, &all);
+        let mean = self.pnet_bce(b)?.f_mean(Kind::Float)?;
+        mean.f_backward()?;
+        let _guard = tch::no_grad_guard();
+        if self.pnet_adam.is_none() {
+            self.pnet_adam = Some((zeros(&self.pnet)?, zeros(&self.pnet)?, 0));
+        }
+        let (m, v, t) = self.pnet_adam.as_mut().expect("made above");
+        *t += 1;
+        let (c1, c2) = (1.0 - adam.beta1.powi(*t), 1.0 - adam.beta2.powi(*t));
+        for (i, w) in self.pnet.tensors.iter_mut().enumerate() {
+            let g = w.grad();
+            m[i] = m[i].f_mul_scalar(adam.beta1)?.f_add(&g.f_mul_scalar(1.0 - adam.beta1)?)?;
+            v[i] = v[i].f_mul_scalar(adam.beta2)?.f_add(&g.f_mul(&g)?.f_mul_scalar(1.0 - adam.beta2)?)?;
+            let denom = v[i].f_div_scalar(c2)?.f_sqrt()?.f_add_scalar(adam.epsilon)?;
+            let step = m[i].f_div_scalar(c1)?.f_div(&denom)?.f_mul_scalar(adam.lr)?;
+            let _ = w.f_sub_(&step)?;
+        }
+        Ok(host(&mean)?.data[0])
     }
 
     fn pnet_predict(&self, b: &TchBatch) -> Result<Vec<[f32; NUM_EVENTS]>> {

@@ -291,3 +291,31 @@ fn the_summed_pnet_loss_steps_25_times_the_mean_on_libtorch_too() {
         );
     }
 }
+
+/// The frame ceiling's optimiser: three Adam steps of Pnet from the same
+/// weights and minibatch give the same weights in both backends, within the
+/// 1e-4 bar (measured: within 1.7e-6 in either layout), and the same losses.
+#[test]
+fn adam_steps_of_pnet_agree() {
+    tch::set_num_threads(2);
+    let adam = crate::config::AdamConfig::default();
+    for layout in LAYOUTS {
+        let mut candle = CandleBackend::new(SIZE, 7).unwrap();
+        let mut tch = TchBackend::with_layout(SIZE, 7, Device::Cpu, layout).unwrap();
+        let memory = InMemoryReplay::from_steps(steps(12, 1)).unwrap();
+        let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+        let refs: Vec<&Transition> = batch.iter().collect();
+        let (cb, tb) = (candle.upload(&refs).unwrap(), tch.upload(&refs).unwrap());
+        for step in 0..3 {
+            let (lc, lt) = (candle.pnet_adam_step(&cb, &adam).unwrap(), tch.pnet_adam_step(&tb, &adam).unwrap());
+            assert!((lc - lt).abs() < 1e-4, "{layout:?} step {step}: loss {lc} vs {lt}");
+        }
+        let (a, b) = (candle.export_state().unwrap().pnet, tch.export_state().unwrap().pnet);
+        let (worst, name) = compare(&a, &b, false);
+        eprintln!("{layout:?}: weights within {worst:e} (worst {name})");
+        assert!(worst < 1e-4, "{layout:?}: {name} differs by {worst}");
+        // And the steps moved the weights at all.
+        let fresh = CandleBackend::new(SIZE, 7).unwrap().export_state().unwrap().pnet;
+        assert!(compare(&fresh, &a, false).0 > 1e-4, "Adam moved no weight");
+    }
+}

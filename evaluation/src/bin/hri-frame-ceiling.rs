@@ -1,0 +1,92 @@
+//! `hri-frame-ceiling`: the best a Pnet can learn from the simulated frames
+//! (`hri_evaluation::frame_ceiling`), beside the majority guess, the hidden
+//! oracle and the paper's Pnet.
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings};
+use hri_learner::backend::BackendChoice;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Train the paper's Pnet supervised (Adam) on fresh random-policy steps of
+/// the three presets until a held-out validation set stops improving, then
+/// score it on the report's test set.
+#[derive(Parser, Debug)]
+#[command(name = "hri-frame-ceiling", version)]
+struct Cli {
+    /// Frame size (the paper: 198).
+    #[arg(long, default_value_t = 198)]
+    frame_size: usize,
+    /// Adam's step size.
+    #[arg(long, default_value_t = 3e-4)]
+    lr: f64,
+    #[arg(long, default_value_t = 64)]
+    minibatch: usize,
+    /// Fresh random-policy steps per round, over the three presets.
+    #[arg(long, default_value_t = 1500)]
+    round_steps: usize,
+    /// Held-out validation steps per preset.
+    #[arg(long, default_value_t = 200)]
+    validation_steps: usize,
+    /// Test steps per preset (the report's test set: 560, data seed 1).
+    #[arg(long, default_value_t = 560)]
+    test_steps: usize,
+    /// Rounds without a better validation accuracy before stopping (the
+    /// first ten or so sit at the majority guess at 198x198).
+    #[arg(long, default_value_t = 20)]
+    patience: usize,
+    #[arg(long, default_value_t = 200)]
+    max_rounds: usize,
+    /// Start no round after this many minutes.
+    #[arg(long)]
+    max_minutes: Option<f64>,
+    /// Tensor library: candle or tch (a build with `--features tch`).
+    #[arg(long, default_value = "candle")]
+    backend: String,
+    #[arg(long, default_value = "cpu")]
+    device: String,
+    /// Also write the curve and the table as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    hri_common::telemetry::init_tracing();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    if cli.minibatch == 0 || cli.round_steps < cli.minibatch || cli.patience == 0 {
+        anyhow::bail!("--minibatch and --patience must be at least 1 and --round-steps at least one minibatch");
+    }
+    let mut settings = CeilingSettings {
+        frame_size: cli.frame_size,
+        minibatch: cli.minibatch,
+        round_steps: cli.round_steps,
+        validation_steps: cli.validation_steps,
+        test_steps: cli.test_steps,
+        patience: cli.patience,
+        max_rounds: cli.max_rounds,
+        max_minutes: cli.max_minutes,
+        ..CeilingSettings::default()
+    };
+    settings.adam.lr = cli.lr;
+    let backend = BackendChoice { kind: cli.backend.parse()?, device: cli.device };
+    let ceiling = measure(&settings, &backend, |r| println!("{}", round_line(r)))?;
+    for line in ceiling.table_lines() {
+        println!("{line}");
+    }
+    if let Some(path) = cli.json {
+        std::fs::write(&path, serde_json::to_string_pretty(&ceiling)?)
+            .with_context(|| format!("failed to write {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}

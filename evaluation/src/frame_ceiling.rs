@@ -1,0 +1,449 @@
+//! The frame ceiling (issue 26): the best a Pnet can learn from the frames.
+//!
+//! The paper's Pnet architecture is trained supervised, with Adam, on a
+//! stream of fresh random-policy steps of the three presets (each round
+//! records new ones and drops the last; none is ever a test step), until a
+//! held-out validation set stops improving; the best round's weights are
+//! then scored on the test set (the report's: the same scenes, seeds and
+//! random policy). Beside it: the majority guess and the hidden oracle (the
+//! best possible predictor that knows the hidden world, `hri_actor::oracle`).
+//! The oracle is the upper bound of any predictor; the frame ceiling is what
+//! the frames let a Pnet reach, and the figure a trained Pnet is read against.
+//! It measures the world: it is not tuned, and nothing else trains with it.
+
+use crate::data::{preset_scenes, scene_seed, Purpose};
+use crate::error::{EvalError, Result};
+use hri_actor::oracle::ceilings::Predictability;
+use hri_actor::oracle::fork_scene;
+use hri_actor::oracle::OracleSettings;
+use hri_actor::policy::RandomPolicy;
+use hri_actor::record::collect;
+use hri_actor::sim::SimEnvironment;
+use hri_common::{Step, NUM_EVENTS};
+use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
+use hri_learner::config::AdamConfig;
+use hri_learner::replay_memory::{StepKey, Transition};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::Instant;
+use tracing::info;
+
+/// How the ceiling is measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CeilingSettings {
+    pub frame_size: usize,
+    pub minibatch: usize,
+    pub adam: AdamConfig,
+    /// Fresh random-policy steps per round, split evenly over the presets.
+    pub round_steps: usize,
+    /// Validation steps per preset (held out, recorded once).
+    pub validation_steps: usize,
+    /// Test steps per preset (the report's test set: 560).
+    pub test_steps: usize,
+    /// Stop after this many rounds without a better validation accuracy (all three).
+    pub patience: usize,
+    pub max_rounds: usize,
+    /// Stop starting rounds after this many minutes (None: no limit).
+    pub max_minutes: Option<f64>,
+    /// The report's data seed: the test set is `scene_seed(data_seed, Test, k)`.
+    pub data_seed: u64,
+    /// Initialises Pnet and shuffles the minibatches.
+    pub seed: u64,
+    /// Forks per state and action for the hidden oracle.
+    pub oracle_forks: usize,
+}
+
+impl Default for CeilingSettings {
+    fn default() -> Self {
+        CeilingSettings {
+            frame_size: 198,
+            minibatch: 64,
+            adam: AdamConfig::default(),
+            round_steps: 1500,
+            validation_steps: 200,
+            test_steps: 560,
+            patience: 20,
+            max_rounds: 200,
+            max_minutes: None,
+            data_seed: 1,
+            seed: 11,
+            oracle_forks: 64,
+        }
+    }
+}
+
+/// Accuracy of the rounded predictions: all three events right, and each (handshake, eye contact, smile).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EventAccuracy {
+    pub all: f64,
+    pub events: [f64; NUM_EVENTS],
+}
+
+/// One round of the learning curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Round {
+    pub round: usize,
+    pub steps_seen: usize,
+    pub train_loss: f64,
+    pub validation: EventAccuracy,
+    pub seconds: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameCeiling {
+    pub settings: CeilingSettings,
+    pub backend: String,
+    pub curve: Vec<Round>,
+    /// The round whose weights were scored on the test set.
+    pub best_round: usize,
+    /// Why training stopped.
+    pub stopped: String,
+    pub test_steps: usize,
+    pub test: EventAccuracy,
+    pub majority: EventAccuracy,
+    pub oracle: EventAccuracy,
+}
+
+/// The seed of preset `k`'s training steps in `round`, or of the validation
+/// set (`round` None): a range of their own, far from every seed the report
+/// and the oracle use (`data::scene_seed` stays below 1000 per data seed).
+pub fn stream_seed(data_seed: u64, round: Option<usize>, k: usize) -> u64 {
+    let base = 0x0C31_0000_0000u64 + data_seed.wrapping_mul(1_000_000);
+    base + round.map_or(999_000, |r| 10 * r as u64) + k as u64
+}
+
+fn record(settings: &CeilingSettings, seeds: impl Fn(usize) -> u64, steps_per_scene: usize) -> Result<Vec<Step>> {
+    let mut out = Vec::new();
+    for (k, scene) in preset_scenes()?.into_iter().enumerate() {
+        let seed = seeds(k);
+        let mut env = SimEnvironment::new(scene, settings.frame_size, seed);
+        out.extend(collect(&mut env, &mut RandomPolicy::new(seed), steps_per_scene)?.0);
+    }
+    Ok(out)
+}
+
+fn transitions(steps: Vec<Step>) -> Vec<Transition> {
+    steps
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| Transition {
+            key: StepKey { stream: 0, episode: s.episode, index: i as u32 },
+            state: Arc::new(s.state),
+            action: s.action,
+            events: s.events,
+            // Pnet never reads s(t+1): a terminal transition uploads no second state.
+            terminal: true,
+            next_state: None,
+        })
+        .collect()
+}
+
+/// The accuracy of `backend`'s Pnet on `data`.
+pub fn score(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<EventAccuracy> {
+    let mut acc = EventAccuracy::default();
+    for chunk in data.chunks(minibatch) {
+        let refs: Vec<&Transition> = chunk.iter().collect();
+        let predicted = backend.pnet_predict(&backend.upload(&refs)?)?;
+        for (t, p) in chunk.iter().zip(predicted) {
+            let truth = t.events.to_bools();
+            let right: [bool; NUM_EVENTS] = std::array::from_fn(|j| (p[j] >= 0.5) == truth[j]);
+            acc.all += right.iter().all(|r| *r) as u8 as f64;
+            for j in 0..NUM_EVENTS {
+                acc.events[j] += right[j] as u8 as f64;
+            }
+        }
+    }
+    let n = data.len().max(1) as f64;
+    acc.all /= n;
+    acc.events = acc.events.map(|e| e / n);
+    Ok(acc)
+}
+
+/// Always the most frequent answer of `data`: the joint outcome for all three, the event's for each.
+pub fn majority(data: &[Transition]) -> EventAccuracy {
+    let mut joint = [0usize; 1 << NUM_EVENTS];
+    let mut with = [0usize; NUM_EVENTS];
+    for t in data {
+        let b = t.events.to_bools();
+        joint[b.iter().enumerate().map(|(j, &x)| (x as usize) << j).sum::<usize>()] += 1;
+        for j in 0..NUM_EVENTS {
+            with[j] += b[j] as usize;
+        }
+    }
+    let n = data.len().max(1) as f64;
+    EventAccuracy {
+        all: *joint.iter().max().unwrap_or(&0) as f64 / n,
+        events: with.map(|w| (w as f64 / n).max(1.0 - w as f64 / n)),
+    }
+}
+
+/// Trains and scores the ceiling; `progress` sees each round as it ends.
+pub fn measure(
+    settings: &CeilingSettings,
+    backend: &BackendChoice,
+    mut progress: impl FnMut(&Round),
+) -> Result<FrameCeiling> {
+    let started = Instant::now();
+    let scenes = preset_scenes()?.len();
+    info!(frame_size = settings.frame_size, "recording the validation and test sets");
+    let validation =
+        transitions(record(settings, |k| stream_seed(settings.data_seed, None, k), settings.validation_steps)?);
+    let test_steps = record(settings, |k| scene_seed(settings.data_seed, Purpose::Test, k), settings.test_steps)?;
+    let test = transitions(test_steps);
+    let mut net = AnyBackend::new(backend, settings.frame_size, settings.seed)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed);
+    let (mut curve, mut best, mut best_round, mut since_best) = (Vec::new(), None, 0, 0);
+    let mut best_acc = f64::NEG_INFINITY;
+    let mut steps_seen = 0;
+    let stopped = loop {
+        let round = curve.len() + 1;
+        if round > settings.max_rounds {
+            break format!("{} rounds, the most allowed", settings.max_rounds);
+        }
+        if settings.max_minutes.is_some_and(|m| started.elapsed().as_secs_f64() > 60.0 * m) {
+            break format!("the time limit ({} min)", settings.max_minutes.unwrap_or(0.0));
+        }
+        let round_started = Instant::now();
+        let per_scene = settings.round_steps.div_ceil(scenes);
+        let mut fresh = transitions(record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?);
+        fresh.shuffle(&mut rng);
+        let (mut loss, mut batches) = (0.0, 0);
+        for chunk in fresh.chunks(settings.minibatch) {
+            let refs: Vec<&Transition> = chunk.iter().collect();
+            loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
+            batches += 1;
+        }
+        steps_seen += fresh.len();
+        drop(fresh);
+        let validation_acc = score(&net, &validation, settings.minibatch)?;
+        let r = Round {
+            round,
+            steps_seen,
+            train_loss: loss / batches.max(1) as f64,
+            validation: validation_acc,
+            seconds: round_started.elapsed().as_secs_f64(),
+        };
+        progress(&r);
+        if validation_acc.all > best_acc {
+            (best_acc, best_round, since_best) = (validation_acc.all, round, 0);
+            best = Some(net.export_state()?);
+        } else {
+            since_best += 1;
+        }
+        curve.push(r);
+        if since_best >= settings.patience {
+            break format!("validation did not improve for {} rounds", settings.patience);
+        }
+    };
+    if let Some(state) = &best {
+        net.import_state(state, "the best round's weights")?;
+    }
+    let test_acc = score(&net, &test, settings.minibatch)?;
+    let mut forked = Vec::new();
+    for (k, scene) in preset_scenes()?.iter().enumerate() {
+        let o = OracleSettings {
+            steps: settings.test_steps,
+            forks: settings.oracle_forks,
+            seed: scene_seed(settings.data_seed, Purpose::Test, k),
+        };
+        forked.extend(fork_scene(scene, &o));
+    }
+    let p = Predictability::of(&forked);
+    Ok(FrameCeiling {
+        settings: settings.clone(),
+        backend: net.numerics(),
+        curve,
+        best_round,
+        stopped,
+        test_steps: test.len(),
+        test: test_acc,
+        majority: majority(&test),
+        oracle: EventAccuracy { all: p.best.all, events: p.best.events },
+    })
+}
+
+impl FrameCeiling {
+    /// The table a person reads: per event and all three, the frame ceiling
+    /// beside the majority guess, the hidden oracle and the paper's Pnet.
+    pub fn table_lines(&self) -> Vec<String> {
+        let paper = [0.889, 0.979, 0.923, 0.919];
+        let row = |a: &EventAccuracy| [a.all, a.events[0], a.events[1], a.events[2]];
+        let (ceiling, majority, oracle) = (row(&self.test), row(&self.majority), row(&self.oracle));
+        let mut out = vec![
+            format!(
+                "frame ceiling: Pnet (the paper's architecture, {}x{}) trained with Adam (lr {}) on {} fresh random-policy steps; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
+                self.settings.frame_size,
+                self.settings.frame_size,
+                self.settings.adam.lr,
+                self.curve.last().map_or(0, |r| r.steps_seen),
+                self.best_round,
+                self.curve.len(),
+                self.stopped,
+                self.test_steps,
+                self.backend
+            ),
+            "| | all three | handshake | eye contact | smile |".into(),
+            "| --- | --- | --- | --- | --- |".into(),
+        ];
+        for (name, v) in [
+            ("the paper's Pnet (Table 1)", paper),
+            ("frame ceiling (test set)", ceiling),
+            ("majority guess (test set)", majority),
+            ("hidden oracle (best possible)", oracle),
+        ] {
+            out.push(format!("| {name} | {:.3} | {:.3} | {:.3} | {:.3} |", v[0], v[1], v[2], v[3]));
+        }
+        let met = |i: usize| ceiling[i] >= paper[i];
+        out.push(format!(
+            "targets: all three >= 0.889 {}, handshake >= 0.979 {} and >= majority + 0.02 {}, eye contact >= 0.923 {}, smile >= 0.919 {}",
+            yes(met(0)),
+            yes(met(1)),
+            yes(ceiling[1] >= majority[1] + 0.02),
+            yes(met(2)),
+            yes(met(3))
+        ));
+        out
+    }
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "met"
+    } else {
+        "NOT met"
+    }
+}
+
+/// Reads a frame ceiling written by `hri-frame-ceiling --json`, refusing one
+/// measured on another test set than a report's (frame size, data seed,
+/// steps per scene): its figures would stand beside the wrong Pnet.
+pub fn load_for(path: &std::path::Path, frame_size: usize, data_seed: u64, test_steps: usize) -> Result<FrameCeiling> {
+    let text = std::fs::read(path).map_err(|e| EvalError::Config(format!("{}: {e}", path.display())))?;
+    let c: FrameCeiling = serde_json::from_slice(&text)
+        .map_err(|e| EvalError::Config(format!("{}: not a frame ceiling ({e})", path.display())))?;
+    let (s, want) = (&c.settings, (frame_size, data_seed, test_steps));
+    if (s.frame_size, s.data_seed, s.test_steps) != want {
+        return Err(EvalError::Config(format!(
+            "{}: measured at {}x{} on data seed {} with {} test steps per scene; this report's test set is {}x{}, data seed {}, {} steps",
+            path.display(),
+            s.frame_size,
+            s.frame_size,
+            s.data_seed,
+            s.test_steps,
+            frame_size,
+            frame_size,
+            data_seed,
+            test_steps
+        )));
+    }
+    Ok(c)
+}
+
+/// One line of the learning curve.
+pub fn round_line(r: &Round) -> String {
+    format!(
+        "round {:>3}: {:>7} steps seen, train BCE {:.4}, validation all three {:.3} (handshake {:.3}, eye contact {:.3}, smile {:.3}), {:.0} s",
+        r.round,
+        r.steps_seen,
+        r.train_loss,
+        r.validation.all,
+        r.validation.events[0],
+        r.validation.events[1],
+        r.validation.events[2],
+        r.seconds
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hri_common::{Action, Events, State};
+
+    fn transition(e: [bool; 3]) -> Transition {
+        Transition {
+            key: StepKey { stream: 0, episode: 0, index: 0 },
+            state: Arc::new(State::blank(4)),
+            action: Action::Wait,
+            events: Events::from_array(e),
+            terminal: true,
+            next_state: None,
+        }
+    }
+
+    #[test]
+    fn the_majority_guess_is_the_most_frequent_answer() {
+        let data: Vec<Transition> =
+            [[false; 3], [false; 3], [false, true, true], [true, true, false]].into_iter().map(transition).collect();
+        let m = majority(&data);
+        assert_eq!(m.all, 0.5);
+        assert_eq!(m.events, [0.75, 0.5, 0.75]);
+    }
+
+    #[test]
+    fn training_streams_never_reuse_a_test_or_report_seed() {
+        for data_seed in [1, 2, 77] {
+            let report: Vec<u64> = [Purpose::Train, Purpose::Test, Purpose::Live]
+                .iter()
+                .flat_map(|&p| (0..3).map(move |k| scene_seed(data_seed, p, k)))
+                .collect();
+            let mut ours: Vec<u64> = (0..3).map(|k| stream_seed(data_seed, None, k)).collect();
+            for round in 1..500 {
+                ours.extend((0..3).map(|k| stream_seed(data_seed, Some(round), k)));
+            }
+            assert!(ours.iter().all(|s| !report.contains(s)));
+            let mut sorted = ours.clone();
+            sorted.sort();
+            sorted.dedup();
+            assert_eq!(sorted.len(), ours.len(), "every round and preset has its own seed");
+        }
+    }
+
+    #[test]
+    fn a_report_refuses_a_ceiling_of_another_test_set() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ceiling.json");
+        let c = FrameCeiling {
+            settings: CeilingSettings::default(),
+            backend: "candle-cpu".into(),
+            curve: vec![],
+            best_round: 0,
+            stopped: "test".into(),
+            test_steps: 1680,
+            test: EventAccuracy::default(),
+            majority: EventAccuracy::default(),
+            oracle: EventAccuracy::default(),
+        };
+        std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
+        assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
+        let e = load_for(&path, 100, 1, 560).unwrap_err().to_string();
+        assert!(e.contains("198x198") && e.contains("100x100"), "{e}");
+        std::fs::write(&path, b"{}").unwrap();
+        assert!(load_for(&path, 198, 1, 560).unwrap_err().to_string().contains("not a frame ceiling"));
+    }
+
+    /// A small ceiling really trains and scores (the smallest frames the
+    /// paper's net takes, two rounds).
+    #[test]
+    fn a_small_ceiling_trains_and_prints_its_table() {
+        let settings = CeilingSettings {
+            frame_size: 100,
+            round_steps: 96,
+            validation_steps: 16,
+            test_steps: 16,
+            patience: 5,
+            max_rounds: 2,
+            oracle_forks: 4,
+            ..CeilingSettings::default()
+        };
+        let mut seen = Vec::new();
+        let c = measure(&settings, &BackendChoice::default(), |r| seen.push(r.round)).unwrap();
+        assert_eq!(seen, vec![1, 2]);
+        assert_eq!(c.curve.len(), 2);
+        assert!(c.curve[1].train_loss < c.curve[0].train_loss * 1.5);
+        assert_eq!(c.test_steps, 48);
+        assert!((0.0..=1.0).contains(&c.test.all) && c.oracle.all > 0.0);
+        assert!(c.table_lines().iter().any(|l| l.starts_with("| frame ceiling")));
+    }
+}
