@@ -19,7 +19,7 @@ use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
 use hri_actor::record::collect;
 use hri_actor::sim::SimEnvironment;
-use hri_common::{Step, NUM_EVENTS};
+use hri_common::{Action, Step, NUM_EVENTS};
 use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
@@ -81,6 +81,14 @@ pub struct EventAccuracy {
     pub events: [f64; NUM_EVENTS],
 }
 
+/// The accuracy on the test steps of one action, or of one label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Breakdown {
+    pub what: String,
+    pub steps: usize,
+    pub accuracy: EventAccuracy,
+}
+
 /// One round of the learning curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Round {
@@ -102,6 +110,12 @@ pub struct FrameCeiling {
     pub stopped: String,
     pub test_steps: usize,
     pub test: EventAccuracy,
+    /// The test set's accuracy by the action taken and by the evaluators'
+    /// label (W, LTH, H, HS): where the frames fall short.
+    #[serde(default)]
+    pub by_action: Vec<Breakdown>,
+    #[serde(default)]
+    pub by_label: Vec<Breakdown>,
     pub majority: EventAccuracy,
     pub oracle: EventAccuracy,
 }
@@ -191,6 +205,7 @@ pub fn measure(
     let validation =
         transitions(record(settings, |k| stream_seed(settings.data_seed, None, k), settings.validation_steps)?);
     let test_steps = record(settings, |k| scene_seed(settings.data_seed, Purpose::Test, k), settings.test_steps)?;
+    let labels: Vec<Option<Action>> = test_steps.iter().map(|s| s.label).collect();
     let test = transitions(test_steps);
     let mut net = AnyBackend::new(backend, settings.frame_size, settings.seed)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed);
@@ -241,6 +256,18 @@ pub fn measure(
         net.import_state(state, "the best round's weights")?;
     }
     let test_acc = score(&net, &test, settings.minibatch)?;
+    let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Breakdown> {
+        let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
+        Ok(Breakdown { what, steps: part.len(), accuracy: score(&net, &part, settings.minibatch)? })
+    };
+    let by_action = Action::ALL
+        .iter()
+        .map(|&a| breakdown(&|i| test[i].action == a, a.short_name().to_string()))
+        .collect::<Result<Vec<_>>>()?;
+    let by_label = Action::ALL
+        .iter()
+        .map(|&a| breakdown(&|i| labels[i] == Some(a), a.short_name().to_string()))
+        .collect::<Result<Vec<_>>>()?;
     let mut forked = Vec::new();
     for (k, scene) in preset_scenes()?.iter().enumerate() {
         let o = OracleSettings {
@@ -259,6 +286,8 @@ pub fn measure(
         stopped,
         test_steps: test.len(),
         test: test_acc,
+        by_action,
+        by_label,
         majority: majority(&test),
         oracle: EventAccuracy { all: p.best.all, events: p.best.events },
     })
@@ -294,6 +323,24 @@ impl FrameCeiling {
             ("hidden oracle (best possible)", oracle),
         ] {
             out.push(format!("| {name} | {:.3} | {:.3} | {:.3} | {:.3} |", v[0], v[1], v[2], v[3]));
+        }
+        for (name, parts) in [("by the action taken", &self.by_action), ("by the evaluators' label", &self.by_label)] {
+            let cells: Vec<String> = parts
+                .iter()
+                .map(|b| {
+                    let a = &b.accuracy;
+                    format!(
+                        "{} ({} steps): {:.3} ({:.3} / {:.3} / {:.3})",
+                        b.what, b.steps, a.all, a.events[0], a.events[1], a.events[2]
+                    )
+                })
+                .collect();
+            if !cells.is_empty() {
+                out.push(format!(
+                    "frame ceiling {name}, all three (handshake / eye contact / smile): {}",
+                    cells.join("; ")
+                ));
+            }
         }
         let met = |i: usize| ceiling[i] >= paper[i];
         out.push(format!(
@@ -359,7 +406,7 @@ pub fn round_line(r: &Round) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hri_common::{Action, Events, State};
+    use hri_common::{Events, State};
 
     fn transition(e: [bool; 3]) -> Transition {
         Transition {
@@ -412,6 +459,8 @@ mod tests {
             stopped: "test".into(),
             test_steps: 1680,
             test: EventAccuracy::default(),
+            by_action: vec![],
+            by_label: vec![],
             majority: EventAccuracy::default(),
             oracle: EventAccuracy::default(),
         };
@@ -445,5 +494,9 @@ mod tests {
         assert_eq!(c.test_steps, 48);
         assert!((0.0..=1.0).contains(&c.test.all) && c.oracle.all > 0.0);
         assert!(c.table_lines().iter().any(|l| l.starts_with("| frame ceiling")));
+        // Every test step is in one action's part, and every labelled one in one label's.
+        assert_eq!(c.by_action.iter().map(|b| b.steps).sum::<usize>(), 48);
+        assert_eq!(c.by_label.iter().map(|b| b.steps).sum::<usize>(), 48);
+        assert!(c.table_lines().iter().any(|l| l.contains("by the evaluators' label")));
     }
 }
