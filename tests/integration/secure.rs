@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
+use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 fn secure_configs() -> PathBuf {
@@ -731,19 +732,28 @@ fn a_forged_step_under_a_robots_next_seqs_is_caught_by_the_content_check() {
             }
             if let Ok(m) = StepMessage::from_bytes(&sample.payload().to_bytes()) {
                 count.store(1, Ordering::SeqCst);
-                for k in (1..=20u64).chain(1000..1004) {
-                    let mut copy = m.clone();
-                    copy.seq = m.seq + k;
-                    copy.step = m.step + k as u32;
-                    copy.events = [true, true, true];
-                    let _ = forger.put(&key, copy.to_bytes()).wait();
-                }
-                // And copies of the step itself under the next seqs.
-                for k in 21..=25u64 {
-                    let mut copy = m.clone();
-                    copy.seq = m.seq + k;
-                    let _ = forger.put(&key, copy.to_bytes()).wait();
-                }
+                // Off the callback, and blocking rather than dropping when the
+                // queue is full: every forged put must reach the router for the
+                // counts below (a burst of 29 default puts lost one, once).
+                let (forger, key) = (forger.clone(), key.clone());
+                std::thread::spawn(move || {
+                    let put = |bytes: Vec<u8>| {
+                        forger.put(&key, bytes).congestion_control(CongestionControl::Block).wait().unwrap()
+                    };
+                    for k in (1..=20u64).chain(1000..1004) {
+                        let mut copy = m.clone();
+                        copy.seq = m.seq + k;
+                        copy.step = m.step + k as u32;
+                        copy.events = [true, true, true];
+                        put(copy.to_bytes());
+                    }
+                    // And copies of the step itself under the next seqs.
+                    for k in 21..=25u64 {
+                        let mut copy = m.clone();
+                        copy.seq = m.seq + k;
+                        put(copy.to_bytes());
+                    }
+                });
             }
         })
         .wait()
