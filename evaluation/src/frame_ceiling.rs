@@ -13,13 +13,14 @@
 
 use crate::data::{preset_scenes, scene_seed, Purpose};
 use crate::error::{EvalError, Result};
+use crate::test_set::{score_predictions, PnetAccuracy};
 use hri_actor::oracle::ceilings::Predictability;
 use hri_actor::oracle::fork_scene;
 use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
 use hri_actor::record::collect;
 use hri_actor::sim::SimEnvironment;
-use hri_common::{Action, Step, NUM_EVENTS};
+use hri_common::{Action, Events, Step, NUM_EVENTS};
 use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
@@ -154,42 +155,22 @@ fn transitions(steps: Vec<Step>) -> Vec<Transition> {
         .collect()
 }
 
-/// The accuracy of `backend`'s Pnet on `data`.
-pub fn score(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<EventAccuracy> {
-    let mut acc = EventAccuracy::default();
+/// The accuracy of `backend`'s Pnet on `data` (rounded at 0.5, as Table 1),
+/// with the majority guess beside it: `test_set::score_predictions`, the
+/// report's own scoring.
+pub fn score(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<PnetAccuracy> {
+    let mut predicted = Vec::with_capacity(data.len());
     for chunk in data.chunks(minibatch) {
         let refs: Vec<&Transition> = chunk.iter().collect();
-        let predicted = backend.pnet_predict(&backend.upload(&refs)?)?;
-        for (t, p) in chunk.iter().zip(predicted) {
-            let truth = t.events.to_bools();
-            let right: [bool; NUM_EVENTS] = std::array::from_fn(|j| (p[j] >= 0.5) == truth[j]);
-            acc.all += right.iter().all(|r| *r) as u8 as f64;
-            for j in 0..NUM_EVENTS {
-                acc.events[j] += right[j] as u8 as f64;
-            }
-        }
+        predicted.extend(backend.pnet_predict(&backend.upload(&refs)?)?);
     }
-    let n = data.len().max(1) as f64;
-    acc.all /= n;
-    acc.events = acc.events.map(|e| e / n);
-    Ok(acc)
+    let actual: Vec<Events> = data.iter().map(|t| t.events).collect();
+    score_predictions(&predicted, &actual)
 }
 
-/// Always the most frequent answer of `data`: the joint outcome for all three, the event's for each.
-pub fn majority(data: &[Transition]) -> EventAccuracy {
-    let mut joint = [0usize; 1 << NUM_EVENTS];
-    let mut with = [0usize; NUM_EVENTS];
-    for t in data {
-        let b = t.events.to_bools();
-        joint[b.iter().enumerate().map(|(j, &x)| (x as usize) << j).sum::<usize>()] += 1;
-        for j in 0..NUM_EVENTS {
-            with[j] += b[j] as usize;
-        }
-    }
-    let n = data.len().max(1) as f64;
-    EventAccuracy {
-        all: *joint.iter().max().unwrap_or(&0) as f64 / n,
-        events: with.map(|w| (w as f64 / n).max(1.0 - w as f64 / n)),
+impl From<&PnetAccuracy> for EventAccuracy {
+    fn from(a: &PnetAccuracy) -> EventAccuracy {
+        EventAccuracy { all: a.all, events: a.per_event }
     }
 }
 
@@ -232,7 +213,7 @@ pub fn measure(
         }
         steps_seen += fresh.len();
         drop(fresh);
-        let validation_acc = score(&net, &validation, settings.minibatch)?;
+        let validation_acc = EventAccuracy::from(&score(&net, &validation, settings.minibatch)?);
         let r = Round {
             round,
             steps_seen,
@@ -255,18 +236,25 @@ pub fn measure(
     if let Some(state) = &best {
         net.import_state(state, "the best round's weights")?;
     }
-    let test_acc = score(&net, &test, settings.minibatch)?;
-    let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Breakdown> {
+    let test_scored = score(&net, &test, settings.minibatch)?;
+    // One part per action or label that the test set has.
+    let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Option<Breakdown>> {
         let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
-        Ok(Breakdown { what, steps: part.len(), accuracy: score(&net, &part, settings.minibatch)? })
+        Ok((!part.is_empty())
+            .then(|| -> Result<Breakdown> {
+                Ok(Breakdown { what, steps: part.len(), accuracy: (&score(&net, &part, settings.minibatch)?).into() })
+            })
+            .transpose()?)
     };
     let by_action = Action::ALL
         .iter()
         .map(|&a| breakdown(&|i| test[i].action == a, a.short_name().to_string()))
+        .filter_map(Result::transpose)
         .collect::<Result<Vec<_>>>()?;
     let by_label = Action::ALL
         .iter()
         .map(|&a| breakdown(&|i| labels[i] == Some(a), a.short_name().to_string()))
+        .filter_map(Result::transpose)
         .collect::<Result<Vec<_>>>()?;
     let mut forked = Vec::new();
     for (k, scene) in preset_scenes()?.iter().enumerate() {
@@ -285,10 +273,10 @@ pub fn measure(
         best_round,
         stopped,
         test_steps: test.len(),
-        test: test_acc,
+        test: (&test_scored).into(),
         by_action,
         by_label,
-        majority: majority(&test),
+        majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
         oracle: EventAccuracy { all: p.best.all, events: p.best.events },
     })
 }
@@ -406,27 +394,6 @@ pub fn round_line(r: &Round) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hri_common::{Events, State};
-
-    fn transition(e: [bool; 3]) -> Transition {
-        Transition {
-            key: StepKey { stream: 0, episode: 0, index: 0 },
-            state: Arc::new(State::blank(4)),
-            action: Action::Wait,
-            events: Events::from_array(e),
-            terminal: true,
-            next_state: None,
-        }
-    }
-
-    #[test]
-    fn the_majority_guess_is_the_most_frequent_answer() {
-        let data: Vec<Transition> =
-            [[false; 3], [false; 3], [false, true, true], [true, true, false]].into_iter().map(transition).collect();
-        let m = majority(&data);
-        assert_eq!(m.all, 0.5);
-        assert_eq!(m.events, [0.75, 0.5, 0.75]);
-    }
 
     #[test]
     fn training_streams_never_reuse_a_test_or_report_seed() {

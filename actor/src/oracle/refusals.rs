@@ -5,6 +5,7 @@
 //! handshake rate after HS in each, so that a reader sees which refusals the
 //! frames cannot show (a greeted person who stays, a habituated one).
 
+use super::ceilings::CONFIDENT;
 use super::forks::StateForks;
 use crate::sim::world::World;
 use hri_common::Action;
@@ -85,8 +86,8 @@ pub struct CaseRow {
     pub states: usize,
     /// The mean handshake probability after HS in those states (the forks').
     pub handshake_rate: f64,
-    /// Those states whose handshake after HS is certain either way (below
-    /// 0.05 or from 0.95): the outcome a perfect predictor knows.
+    /// Those states whose handshake after HS is certain either way (within
+    /// [`CONFIDENT`] of 0 or 1): the outcome a perfect predictor knows.
     pub certain: usize,
 }
 
@@ -112,7 +113,7 @@ impl HandshakeSplit {
                     case,
                     states: of_case.len(),
                     handshake_rate: of_case.iter().sum::<f64>() / of_case.len() as f64,
-                    certain: of_case.iter().filter(|&&p| !(0.05..0.95).contains(&p)).count(),
+                    certain: of_case.iter().filter(|&&p| p < CONFIDENT as f64 || p >= 1.0 - CONFIDENT as f64).count(),
                 })
             })
             .collect();
@@ -123,11 +124,5 @@ impl HandshakeSplit {
     pub fn handshake_rate(&self) -> f64 {
         let n: usize = self.rows.iter().map(|r| r.states).sum();
         self.rows.iter().map(|r| r.handshake_rate * r.states as f64).sum::<f64>() / n.max(1) as f64
-    }
-
-    /// The share of HS-labelled states in which HS meets a near-certain taker.
-    pub fn sure_takers(&self) -> f64 {
-        let sure: usize = self.rows.iter().filter(|r| r.case == HandshakeCase::Fresh).map(|r| r.states).sum();
-        sure as f64 / self.labelled_hs.max(1) as f64
     }
 }
