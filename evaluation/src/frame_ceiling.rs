@@ -119,6 +119,12 @@ pub struct FrameCeiling {
     pub by_label: Vec<Breakdown>,
     pub majority: EventAccuracy,
     pub oracle: EventAccuracy,
+    /// What knowing only the evaluators' label and the action reaches on the
+    /// test states (`Predictability::label_and_action`): observable, since the
+    /// label is read from what the frames show. Zero in a ceiling written
+    /// before it was measured.
+    #[serde(default)]
+    pub label_and_action: EventAccuracy,
 }
 
 /// The seed of preset `k`'s training steps in `round`, or of the validation
@@ -278,6 +284,7 @@ pub fn measure(
         by_label,
         majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
         oracle: EventAccuracy { all: p.best.all, events: p.best.events },
+        label_and_action: EventAccuracy { all: p.label_and_action.all, events: p.label_and_action.events },
     })
 }
 
@@ -304,12 +311,17 @@ impl FrameCeiling {
             "| | all three | handshake | eye contact | smile |".into(),
             "| --- | --- | --- | --- | --- |".into(),
         ];
+        let label_and_action = row(&self.label_and_action);
         for (name, v) in [
             ("the paper's Pnet (Table 1)", paper),
             ("frame ceiling (test set)", ceiling),
+            ("knowing only the label and the action", label_and_action),
             ("majority guess (test set)", majority),
             ("hidden oracle (best possible)", oracle),
         ] {
+            if name.starts_with("knowing") && self.label_and_action.all == 0.0 {
+                continue;
+            }
             out.push(format!("| {name} | {:.3} | {:.3} | {:.3} | {:.3} |", v[0], v[1], v[2], v[3]));
         }
         for (name, parts) in [("by the action taken", &self.by_action), ("by the evaluators' label", &self.by_label)] {
@@ -430,6 +442,7 @@ mod tests {
             by_label: vec![],
             majority: EventAccuracy::default(),
             oracle: EventAccuracy::default(),
+            label_and_action: EventAccuracy::default(),
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -460,6 +473,7 @@ mod tests {
         assert!(c.curve[1].train_loss < c.curve[0].train_loss * 1.5);
         assert_eq!(c.test_steps, 48);
         assert!((0.0..=1.0).contains(&c.test.all) && c.oracle.all > 0.0);
+        assert!(c.label_and_action.all > 0.0 && c.label_and_action.all <= c.oracle.all + 0.05);
         assert!(c.table_lines().iter().any(|l| l.starts_with("| frame ceiling")));
         // Every test step is in one action's part, and every labelled one in one label's.
         assert_eq!(c.by_action.iter().map(|b| b.steps).sum::<usize>(), 48);

@@ -150,6 +150,9 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
     for v in [best.all].iter().chain(&best.events) {
         unit("best possible accuracy", *v);
     }
+    // What the label and the action alone tell is measured, and is no more than the best possible.
+    let told = &o.pooled.predictability.label_and_action;
+    assert!(told.all > 0.0 && told.all <= best.all + 0.02, "{told:?} against {best:?}");
 
     // REPORT.md holds every table and links every figure, and each figure is a valid PNG.
     let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
@@ -170,6 +173,7 @@ fn the_quick_report_evaluates_every_model_and_its_numbers_are_sane() {
         "| event | mean prediction |",
         "its most frequent rounded prediction",
         "best possible (the oracle)",
+        "the label and the action only",
         "model's agreement with it",
         "reward rounding (every intrinsic model and the live reward) | one-decimal",
     ] {

@@ -214,6 +214,99 @@ fn an_outage_of_the_router_loses_no_step_and_does_not_slow_the_robots() {
     assert_eq!(stats.in_memory, 2 * STEPS as u64);
 }
 
+/// Issue 28, item 3: the fleet's experience as a dataset. Two robots' steps,
+/// exported while the replay service runs, read back by the dataset reader:
+/// every stored step, with the frames, action and events the log holds for
+/// it, one episode per robot episode; then offline training runs on it.
+#[test]
+fn the_replay_log_exports_as_a_dataset_that_reads_back_and_trains() {
+    use hri_common::dataset::DatasetReader;
+    use hri_common::fleet::StepMessage;
+    use hri_learner::replay_service::log::scan_records;
+    use std::collections::HashMap;
+
+    let bench = Bench::new();
+    let _router = bench.router("router");
+    let _replay = bench.replay("replay");
+    const STEPS: usize = 70;
+    let mut actors: Vec<_> = ["cafeteria", "reception"].iter().map(|site| bench.actor(site, STEPS, 40.0)).collect();
+    for a in &mut actors {
+        let line = bench.finish(a);
+        assert_eq!((line.steps, line.acknowledged), (STEPS, STEPS as u64), "{}", line.site);
+    }
+    let session = client(&configs(), &bench.cmd.endpoint).unwrap();
+    let stats = replay_stats(&session, "main").unwrap();
+    assert_eq!(stats.total_stored(), 2 * STEPS as u64);
+
+    let log_dir = bench.dir.path().join("replay");
+    let out = bench.dir.path().join("exported");
+    let args: Vec<String> =
+        ["export", "--dir", log_dir.to_str().unwrap(), "--out", out.to_str().unwrap()].map(String::from).into();
+    let mut export = start(&bench.bins, "hri-replay", "export", &args, &bench.logs()).unwrap();
+    let status = export.wait_timeout(Duration::from_secs(120)).unwrap();
+    assert!(status.success(), "{}", export.log_tail(20));
+    let printed = std::fs::read_to_string(&export.stdout).unwrap();
+    assert!(printed.contains(&format!("{} steps in", 2 * STEPS)), "{printed}");
+
+    // What the log holds, by robot and (episode, step).
+    let mut logged: HashMap<(String, u32, u32), StepMessage> = HashMap::new();
+    scan_records(&log_dir, |_, bytes| {
+        let m = StepMessage::from_bytes(bytes).unwrap();
+        logged.insert((m.robot.site.clone(), m.episode, m.step), m);
+    })
+    .unwrap();
+    assert_eq!(logged.len(), 2 * STEPS);
+    let robot_episodes: std::collections::HashSet<(String, u32)> =
+        logged.keys().map(|(site, episode, _)| (site.clone(), *episode)).collect();
+    let reader = DatasetReader::open(&out).unwrap();
+    assert_eq!((reader.len(), reader.manifest().frame_size), (2 * STEPS, TEST_FRAME_SIZE));
+    assert_eq!(reader.manifest().episodes, robot_episodes.len(), "one dataset episode per robot episode");
+    let sources = std::fs::read_to_string(out.join("sources.csv")).unwrap();
+    // episode,site,robot,outbox,robot_episode,...: the dataset episode's robot.
+    let site_of: HashMap<u32, (String, u32)> = sources
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), (f[1].to_string(), f[4].parse().unwrap()))
+        })
+        .collect();
+    for step in reader.read_all().unwrap() {
+        let (site, robot_episode) = &site_of[&step.episode];
+        let want = logged.remove(&(site.clone(), *robot_episode, step.index)).expect("a logged step, exported once");
+        let want = want.into_step();
+        assert_eq!(
+            (&step.state, step.action, step.events, step.terminal),
+            (&want.state, want.action, want.events, want.terminal),
+            "{site} step {}",
+            step.index
+        );
+    }
+    assert!(logged.is_empty(), "steps of the log not exported: {}", logged.len());
+
+    let learner = bench.dir.path().join("offline");
+    let args: Vec<String> = [
+        "train-offline",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--out",
+        learner.to_str().unwrap(),
+        "--episodes",
+        "1",
+        "--minibuffer",
+        "40",
+        "--replays",
+        "1",
+    ]
+    .map(String::from)
+    .into();
+    let mut train = start(&bench.bins, "hri-learner", "train-offline", &args, &bench.logs()).unwrap();
+    let status = train.wait_timeout(Duration::from_secs(300)).unwrap();
+    assert!(status.success(), "{}", train.log_tail(20));
+    let checkpoints = std::fs::read_dir(&learner).unwrap().count();
+    assert!(checkpoints > 0, "train-offline wrote nothing in {}", learner.display());
+}
+
 #[test]
 fn a_crash_of_the_replay_service_loses_no_acknowledged_step() {
     let bench = Bench::new();

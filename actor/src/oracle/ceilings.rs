@@ -29,6 +29,15 @@ pub struct Predictability {
     pub best: Accuracy,
     /// Always the same guess: the most frequent outcome over the run.
     pub majority: Accuracy,
+    /// A predictor that knows only the evaluator's label of the state and the
+    /// action: the most likely outcome of each (label, action) over the run.
+    /// The label is read from what the frames show (`sim::evaluator`), so this
+    /// is a ceiling of what is observable, coarse as the four labels are: a
+    /// Pnet that reads the label off the frames reaches it, and one that
+    /// reads more can pass it. Cross-fitted as `best`. (Zero in figures
+    /// written before it was measured.)
+    #[serde(default)]
+    pub label_and_action: Accuracy,
     /// States in which some action's every event is below 0.05 or at least 0.95.
     pub confident_states: f64,
 }
@@ -58,7 +67,58 @@ impl Predictability {
             all: *pooled.iter().max().unwrap_or(&0) as f64 / total,
             events: rates.map(|r| (r as f64).max(1.0 - r as f64)),
         };
-        Predictability { best, majority, confident_states: confident as f64 / states.len().max(1) as f64 }
+        Predictability {
+            best,
+            majority,
+            label_and_action: label_and_action_accuracy(states),
+            confident_states: confident as f64 / states.len().max(1) as f64,
+        }
+    }
+}
+
+/// See [`Predictability::label_and_action`]: the outcomes pooled per (label,
+/// action) from one half of every state's forks, scored on the other half.
+fn label_and_action_accuracy(states: &[StateForks]) -> Accuracy {
+    let group = |s: &StateForks, a: usize| s.label.map_or(0, |l| 1 + l.index()) * NUM_ACTIONS + a;
+    let groups = (1 + NUM_ACTIONS) * NUM_ACTIONS;
+    let mut acc = Accuracy::default();
+    for h in 0..2 {
+        let mut pooled = vec![[0u32; OUTCOMES]; groups];
+        for s in states {
+            for (a, f) in s.by_action.iter().enumerate() {
+                for (sum, n) in pooled[group(s, a)].iter_mut().zip(&f.halves[h]) {
+                    *sum += n;
+                }
+            }
+        }
+        for s in states {
+            for (a, f) in s.by_action.iter().enumerate() {
+                let (train, test) = (&pooled[group(s, a)], &f.halves[1 - h]);
+                let scored = score_half(train, test);
+                acc.all += scored.all / 2.0;
+                for j in 0..NUM_EVENTS {
+                    acc.events[j] += scored.events[j] / 2.0;
+                }
+            }
+        }
+    }
+    let n = (states.len() * NUM_ACTIONS).max(1) as f64;
+    Accuracy { all: acc.all / n, events: acc.events.map(|e| e / n) }
+}
+
+/// The accuracy on the outcomes `test` of predicting the most likely joint
+/// outcome of `train` (ties: the lowest code, "nothing" first) and each event
+/// where `train` has it at least half the time.
+fn score_half(train: &[u32; OUTCOMES], test: &[u32; OUTCOMES]) -> Accuracy {
+    let n = test.iter().sum::<u32>().max(1) as f64;
+    let mode = (0..OUTCOMES).max_by_key(|&c| (train[c], std::cmp::Reverse(c))).unwrap_or(0);
+    let p = event_probabilities(train);
+    Accuracy {
+        all: test[mode] as f64 / n,
+        events: std::array::from_fn(|j| {
+            let predicted = p[j] >= 0.5;
+            (0..OUTCOMES).filter(|c| (c >> j & 1 == 1) == predicted).map(|c| test[c]).sum::<u32>() as f64 / n
+        }),
     }
 }
 
@@ -72,16 +132,10 @@ pub fn is_confident(p: [f32; NUM_EVENTS]) -> bool {
 pub fn best_accuracy(f: &ActionForks) -> Accuracy {
     let mut acc = Accuracy::default();
     for h in 0..2 {
-        let (train, test) = (&f.halves[h], &f.halves[1 - h]);
-        let n = test.iter().sum::<u32>().max(1) as f64;
-        // The most likely joint outcome (ties: the lowest code, "nothing" first).
-        let mode = (0..OUTCOMES).max_by_key(|&c| (train[c], std::cmp::Reverse(c))).unwrap_or(0);
-        acc.all += test[mode] as f64 / n / 2.0;
-        let p = event_probabilities(train);
-        for (j, pj) in p.iter().enumerate() {
-            let predicted = *pj >= 0.5;
-            let right: u32 = (0..OUTCOMES).filter(|c| (c >> j & 1 == 1) == predicted).map(|c| test[c]).sum();
-            acc.events[j] += right as f64 / n / 2.0;
+        let scored = score_half(&f.halves[h], &f.halves[1 - h]);
+        acc.all += scored.all / 2.0;
+        for j in 0..NUM_EVENTS {
+            acc.events[j] += scored.events[j] / 2.0;
         }
     }
     acc

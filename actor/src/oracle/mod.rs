@@ -157,6 +157,7 @@ mod tests {
     use super::*;
     use crate::record::collect;
     use crate::sim::SimEnvironment;
+    use hri_common::NUM_EVENTS;
 
     #[test]
     fn the_oracle_visits_the_states_the_environment_shows() {
@@ -223,6 +224,38 @@ mod tests {
         close("direct HS share", direct.shares[3], f);
         assert_eq!(direct.handshake_ratio, Some(1.0));
         assert!(direct.f1_micro().is_none(), "no labels in the toy scene");
+    }
+
+    /// The label-and-action predictor on the toy scene, in closed form. With
+    /// no label it knows only the action; a person is there with f = 0.7:
+    /// W brings eye contact with f/2; LTH and H eye contact with f and a
+    /// smile with f/2 (the likeliest triple, eye contact with or without a
+    /// smile, has f/2); HS all three with f. With a label that says whether
+    /// a person is there it is the best predictor, which knows no more.
+    #[test]
+    fn the_label_and_action_predictor_knows_what_the_label_tells() {
+        let f = 0.7;
+        let person = |i: usize| (i % 10) < 7;
+        let close = |what: &str, got: f64, want: f64| assert!((got - want).abs() < 0.01, "{what}: {got} vs {want}");
+        let settings = OracleSettings { steps: 2000, forks: 64, seed: 5 };
+        let unlabelled: Vec<(ToyWorld, Option<Action>)> =
+            (0..2000).map(|i| (ToyWorld { person: person(i) }, None)).collect();
+        let p = analyse("toy", &fork_worlds(&unlabelled, &settings), settings.forks, &[]).predictability;
+        let l = p.label_and_action;
+        close("all three", l.all, ((1.0 - f / 2.0) + 2.0 * f / 2.0 + f) / 4.0);
+        close("handshake", l.events[0], (3.0 + f) / 4.0);
+        close("eye contact", l.events[1], ((1.0 - f / 2.0) + 3.0 * f) / 4.0);
+        close("smile", l.events[2], (1.0 + 2.0 * (1.0 - f / 2.0) + f) / 4.0);
+        let labelled: Vec<(ToyWorld, Option<Action>)> = (0..2000)
+            .map(|i| {
+                (ToyWorld { person: person(i) }, Some(if person(i) { Action::LookTowardsHuman } else { Action::Wait }))
+            })
+            .collect();
+        let p = analyse("toy", &fork_worlds(&labelled, &settings), settings.forks, &[]).predictability;
+        close("labelled, all three", p.label_and_action.all, p.best.all);
+        for j in 0..NUM_EVENTS {
+            close("labelled, one event", p.label_and_action.events[j], p.best.events[j]);
+        }
     }
 
     #[test]

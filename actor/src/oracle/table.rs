@@ -19,6 +19,11 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
         p.best.all, p.majority.all, p.best.events[0], p.majority.events[0], p.best.events[1], p.majority.events[1],
         p.best.events[2], p.majority.events[2]
     ));
+    let l = &p.label_and_action;
+    out.push(format!(
+        "  knowing only the evaluators' label and the action: all three {:.3}, handshake {:.3}, eye contact {:.3}, smile {:.3}",
+        l.all, l.events[0], l.events[1], l.events[2]
+    ));
     out.push(format!(
         "  states in which some action's every event is below 0.05 or at least 0.95: {:.1}%",
         100.0 * p.confident_states

@@ -361,12 +361,22 @@ fn table1(md: &mut String, r: &ReportResults) {
         md,
         "Pnet of Qnet_im after the last episode, predicting e(t+1) from s(t) and the test set's random a(t). The frame \
          ceiling is the paper's Pnet trained supervised with Adam on fresh random-policy steps until a validation set \
-         stopped improving: what the frames let a Pnet learn. The oracle knows the hidden world too.\n"
+         stopped improving: what the frames let a Pnet learn. Knowing only the evaluators' label and the action (read \
+         from what the frames show) is observable too; the oracle knows the hidden world.\n"
     );
     let best = |i: usize| {
         r.oracle.as_ref().map_or("-".to_string(), |o| {
             let b = &o.pooled.predictability.best;
             format!("{:.1}", 100.0 * if i == 0 { b.all } else { b.events[i - 1] })
+        })
+    };
+    let label_and_action = |i: usize| {
+        r.oracle.as_ref().map_or("-".to_string(), |o| {
+            let l = &o.pooled.predictability.label_and_action;
+            if l.all == 0.0 {
+                return "-".to_string();
+            }
+            format!("{:.1}", 100.0 * if i == 0 { l.all } else { l.events[i - 1] })
         })
     };
     let frames = |i: usize| {
@@ -376,7 +386,7 @@ fn table1(md: &mut String, r: &ReportResults) {
     };
     let _ = writeln!(
         md,
-        "| events | ours (paper) | always the most common outcome | frame ceiling (`hri-frame-ceiling`) | best possible (the oracle) |\n| --- | --- | --- | --- | --- |"
+        "| events | ours (paper) | always the most common outcome | frame ceiling (`hri-frame-ceiling`) | the label and the action only | best possible (the oracle) |\n| --- | --- | --- | --- | --- | --- |"
     );
     let get = |i: usize, majority: bool| {
         r.over_seeds("qnet_im", |m| {
@@ -391,11 +401,12 @@ fn table1(md: &mut String, r: &ReportResults) {
     for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
         let _ = writeln!(
             md,
-            "| {name} | {} ({}) | {} | {} | {} |",
+            "| {name} | {} ({}) | {} | {} | {} | {} |",
             pct(get(i, false)),
             paper::PNET_ACCURACY[i],
             pct(get(i, true)),
             frames(i),
+            label_and_action(i),
             best(i)
         );
     }

@@ -1,9 +1,10 @@
 //! `hri-replay`: the fleet's replay service. Parses arguments and calls the library.
 
 use anyhow::Result;
-use clap::Parser;
+use clap::{Args, Parser, Subcommand};
 use hri_broker::router::wait_for_shutdown;
 use hri_broker::Endpoints;
+use hri_learner::replay_service::export::{export, ExportFilter, SOURCES_FILE};
 use hri_learner::replay_service::{run_replay, ReplayConfig};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -12,9 +13,51 @@ use std::time::Duration;
 #[command(
     name = "hri-replay",
     version,
-    about = "The fleet's replay service: stores every robot's steps, serves minibuffers"
+    about = "The fleet's replay service: stores every robot's steps, serves minibuffers",
+    args_conflicts_with_subcommands = true
 )]
 struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    serve: ServeArgs,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write the replay log, or a part of it, as a dataset folder (PNG frames,
+    /// steps.csv, manifest.json) that hri-learner train-offline and
+    /// hri-report --train-data read. Reads the log without changing it.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// Folder of the replay service's log (its --dir).
+    #[arg(long, default_value = "runs/replay")]
+    dir: PathBuf,
+    /// The new dataset folder (refused if it holds a dataset).
+    #[arg(long)]
+    out: PathBuf,
+    /// Only this site's steps (repeatable).
+    #[arg(long = "site")]
+    sites: Vec<String>,
+    /// Only this robot's steps, by its id at its site (repeatable).
+    #[arg(long = "robot")]
+    robots: Vec<String>,
+    /// Only the selected steps FROM..TO (from 0, oldest first, TO excluded).
+    #[arg(long, value_parser = parse_range)]
+    steps: Option<(u64, u64)>,
+}
+
+fn parse_range(s: &str) -> Result<(u64, u64), String> {
+    let (from, to) = s.split_once("..").ok_or_else(|| format!("{s:?} is not FROM..TO (e.g. 0..5000)"))?;
+    let n = |v: &str| v.trim().parse::<u64>().map_err(|e| format!("{v:?} in {s:?}: {e}"));
+    Ok((n(from)?, n(to)?))
+}
+
+#[derive(Args)]
+struct ServeArgs {
     /// Zenoh client config [default: the local profile's replay.json5, embedded].
     #[arg(long)]
     zenoh: Option<PathBuf>,
@@ -42,10 +85,45 @@ struct Cli {
     sync_ms: u64,
 }
 
-#[tokio::main]
-async fn main() -> Result<()> {
+fn main() -> Result<()> {
     hri_common::telemetry::init_tracing();
     let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Export(args)) => run_export(args),
+        None => serve(cli.serve),
+    }
+}
+
+fn run_export(args: ExportArgs) -> Result<()> {
+    let filter = ExportFilter { sites: args.sites, robots: args.robots, range: args.steps };
+    let summary = export(&args.dir, &args.out, &filter, |done, total| {
+        if done % 500 == 0 || done == total {
+            eprintln!("exported {done} of {total} steps");
+        }
+    })?;
+    println!(
+        "wrote {}: {} steps in {} episodes, of the log's {} ({})",
+        args.out.display(),
+        summary.exported,
+        summary.episodes,
+        summary.scanned,
+        summary.by_robot.iter().map(|(r, n)| format!("{r} {n}")).collect::<Vec<_>>().join(", ")
+    );
+    for (n, what) in [
+        (summary.duplicates, "second records of a step, taken once"),
+        (summary.other_frame_size, "steps of another frame size, left out"),
+        (summary.unreadable, "records that are not a step, left out"),
+    ] {
+        if n > 0 {
+            println!("  {n} {what}");
+        }
+    }
+    println!("  {SOURCES_FILE} names each episode's site, robot and outbox");
+    Ok(())
+}
+
+#[tokio::main]
+async fn serve(cli: ServeArgs) -> Result<()> {
     let shutdown = wait_for_shutdown();
     hri_common::fleet::keys::check_id("shard", &cli.shard)?;
     let zenoh = hri_broker::ConfigSource::given_or_local(cli.zenoh, "replay.json5");

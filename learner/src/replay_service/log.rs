@@ -48,15 +48,7 @@ impl StepLog {
     /// Opens (or creates) the log in `dir`, returning it and every record in order.
     pub fn open(dir: &Path, records_per_segment: u64) -> Result<(StepLog, Vec<Vec<u8>>), LogError> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        let mut ids: Vec<u64> = std::fs::read_dir(dir)
-            .map_err(io_err(dir))?
-            .filter_map(|e| e.ok())
-            .filter_map(|e| {
-                let name = e.file_name().into_string().ok()?;
-                name.strip_prefix("segment-")?.strip_suffix(".log")?.parse().ok()
-            })
-            .collect();
-        ids.sort_unstable();
+        let ids = segment_ids(dir)?;
         let mut records = Vec::new();
         let mut segments = Vec::new();
         for (k, &id) in ids.iter().enumerate() {
@@ -154,10 +146,99 @@ impl StepLog {
     }
 }
 
+/// Where one record of the log is: its segment and the byte its header starts at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct RecordAt {
+    pub segment: u64,
+    pub offset: u64,
+}
+
+/// The segment ids in `dir`, oldest first.
+fn segment_ids(dir: &Path) -> Result<Vec<u64>, LogError> {
+    let mut ids: Vec<u64> = std::fs::read_dir(dir)
+        .map_err(io_err(dir))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            name.strip_prefix("segment-")?.strip_suffix(".log")?.parse().ok()
+        })
+        .collect();
+    ids.sort_unstable();
+    Ok(ids)
+}
+
+/// Reads every record of the log in `dir` in order, changing nothing, so it
+/// may run beside the service that writes it (an export): the record being
+/// written at the end of the last segment is left unread rather than cut.
+/// Returns how many records `each` saw.
+pub fn scan_records(dir: &Path, mut each: impl FnMut(RecordAt, &[u8])) -> Result<u64, LogError> {
+    if !dir.is_dir() {
+        return Err(LogError::Io {
+            path: dir.display().to_string(),
+            source: io::Error::new(io::ErrorKind::NotFound, "no replay log here (hri-replay --dir)"),
+        });
+    }
+    let ids = segment_ids(dir)?;
+    let mut n = 0;
+    for (k, &segment) in ids.iter().enumerate() {
+        let path = segment_path(dir, segment);
+        let mut records = Vec::new();
+        let mut offsets = Vec::new();
+        read_segment_into(&path, k + 1 == ids.len(), false, &mut records, &mut offsets)?;
+        for (bytes, offset) in records.iter().zip(offsets) {
+            each(RecordAt { segment, offset }, bytes);
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+/// The one record at `at` (found by [`scan_records`]), checked against its checksum.
+pub fn read_record_at(dir: &Path, at: RecordAt) -> Result<Vec<u8>, LogError> {
+    let path = segment_path(dir, at.segment);
+    let mut file = File::open(&path).map_err(|source| match source.kind() {
+        io::ErrorKind::NotFound => LogError::Io {
+            path: path.display().to_string(),
+            source: io::Error::new(
+                io::ErrorKind::NotFound,
+                "the segment was dropped after it was scanned: the running replay service compacted its log (run again, or export from a stopped service)",
+            ),
+        },
+        _ => LogError::Io { path: path.display().to_string(), source },
+    })?;
+    file.seek(SeekFrom::Start(at.offset)).map_err(io_err(&path))?;
+    let mut header = [0u8; RECORD_HEADER];
+    file.read_exact(&mut header).map_err(io_err(&path))?;
+    let size = u32::from_le_bytes(header[..4].try_into().expect("4 bytes")) as usize;
+    let crc = u32::from_le_bytes(header[4..].try_into().expect("4 bytes"));
+    let mut bytes = vec![0u8; size];
+    file.read_exact(&mut bytes).map_err(io_err(&path))?;
+    if crc32fast::hash(&bytes) != crc {
+        return Err(LogError::Corrupt {
+            path: path.display().to_string(),
+            offset: at.offset,
+            reason: "checksum mismatch".into(),
+        });
+    }
+    Ok(bytes)
+}
+
 /// Reads a segment's records into `out`; returns how many. In the last
 /// segment a torn tail is cut off; elsewhere it is corruption.
 fn read_segment(path: &Path, last: bool, out: &mut Vec<Vec<u8>>) -> Result<u64, LogError> {
-    let mut file = OpenOptions::new().read(true).write(true).open(path).map_err(io_err(path))?;
+    read_segment_into(path, last, true, out, &mut Vec::new())
+}
+
+/// [`read_segment`], also giving each record's offset; a torn tail of the
+/// last segment is cut off only when `cut` (the writer opening its log).
+fn read_segment_into(
+    path: &Path,
+    last: bool,
+    cut: bool,
+    out: &mut Vec<Vec<u8>>,
+    offsets: &mut Vec<u64>,
+) -> Result<u64, LogError> {
+    let mut file = OpenOptions::new().read(true).write(cut).open(path).map_err(io_err(path))?;
     let len = file.metadata().map_err(io_err(path))?.len();
     let mut offset = 0u64;
     let mut n = 0;
@@ -189,10 +270,11 @@ fn read_segment(path: &Path, last: bool, out: &mut Vec<Vec<u8>>) -> Result<u64, 
             return Err(corrupt(offset, "checksum mismatch".into()));
         }
         out.push(bytes);
+        offsets.push(offset);
         n += 1;
         offset += RECORD_HEADER as u64 + size;
     }
-    if offset < len {
+    if offset < len && cut {
         tracing::warn!(path = %path.display(), cut = len - offset, "cutting a torn record off the end of the replay log");
         file.set_len(offset).map_err(io_err(path))?;
         file.seek(SeekFrom::Start(offset)).map_err(io_err(path))?;
@@ -224,6 +306,37 @@ mod tests {
         drop(log);
         let (_, records) = StepLog::open(dir.path(), 3).unwrap();
         assert_eq!(records.first().unwrap(), &vec![3u8; 5]);
+    }
+
+    /// An export reads the log beside the service that writes it: it sees
+    /// every whole record, each again by its position, and leaves a record
+    /// being written (a torn tail) in place for the writer.
+    #[test]
+    fn a_scan_reads_every_record_and_changes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut log, _) = StepLog::open(dir.path(), 2).unwrap();
+        for i in 0..5u8 {
+            log.append(&[i; 7]).unwrap();
+        }
+        log.sync().unwrap();
+        drop(log);
+        let last = segment_path(dir.path(), 3);
+        let mut torn = std::fs::read(&last).unwrap();
+        torn.extend_from_slice(&[9, 0, 0, 0, 1, 2]);
+        std::fs::write(&last, &torn).unwrap();
+        let mut seen = Vec::new();
+        let n = scan_records(dir.path(), |at, bytes| seen.push((at, bytes.to_vec()))).unwrap();
+        assert_eq!(n, 5);
+        assert_eq!(seen.iter().map(|(_, b)| b[0]).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+        assert_eq!(seen.iter().map(|(at, _)| at.segment).collect::<Vec<_>>(), vec![1, 1, 2, 2, 3]);
+        for (at, bytes) in &seen {
+            assert_eq!(&read_record_at(dir.path(), *at).unwrap(), bytes);
+        }
+        assert_eq!(std::fs::read(&last).unwrap(), torn, "the torn tail is the writer's to cut");
+        std::fs::remove_file(segment_path(dir.path(), 1)).unwrap();
+        let e = read_record_at(dir.path(), seen[0].0).unwrap_err().to_string();
+        assert!(e.contains("compacted"), "{e}");
+        assert!(scan_records(&dir.path().join("none"), |_, _| ()).unwrap_err().to_string().contains("no replay log"));
     }
 
     #[test]

@@ -5,8 +5,10 @@
 //! - [`store`]: de-duplication, successor links, FIFO memory, ack state;
 //! - [`log`]: the append-only log that makes an acknowledgement a promise;
 //! - [`heads`]: where every stream stands, saved before the log drops a segment;
-//! - [`service`]: the Zenoh side.
+//! - [`service`]: the Zenoh side;
+//! - [`export`]: the log as a dataset folder (`hri-replay export`).
 
+pub mod export;
 pub mod heads;
 pub mod log;
 pub mod service;
