@@ -14,7 +14,7 @@
 use crate::data::{preset_scenes, scene_seed, Purpose};
 use crate::error::{EvalError, Result};
 use crate::test_set::{score_predictions, PnetAccuracy};
-use hri_actor::oracle::ceilings::Predictability;
+use hri_actor::oracle::ceilings::{label_and_action_by_place, Predictability};
 use hri_actor::oracle::fork_scene;
 use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
@@ -120,11 +120,11 @@ pub struct FrameCeiling {
     pub majority: EventAccuracy,
     pub oracle: EventAccuracy,
     /// What knowing only the evaluators' label and the action reaches on the
-    /// test states (`Predictability::label_and_action`): observable, since the
-    /// label is read from what the frames show. Zero in a ceiling written
-    /// before it was measured.
+    /// test states, per place (`Predictability::label_and_action`): observable,
+    /// since the label is read from what the frames show. None in a ceiling
+    /// written before it was measured.
     #[serde(default)]
-    pub label_and_action: EventAccuracy,
+    pub label_and_action: Option<EventAccuracy>,
 }
 
 /// The seed of preset `k`'s training steps in `round`, or of the validation
@@ -262,16 +262,19 @@ pub fn measure(
         .map(|&a| breakdown(&|i| labels[i] == Some(a), a.short_name().to_string()))
         .filter_map(Result::transpose)
         .collect::<Result<Vec<_>>>()?;
-    let mut forked = Vec::new();
+    let (mut forked, mut places) = (Vec::new(), Vec::new());
     for (k, scene) in preset_scenes()?.iter().enumerate() {
         let o = OracleSettings {
             steps: settings.test_steps,
             forks: settings.oracle_forks,
             seed: scene_seed(settings.data_seed, Purpose::Test, k),
         };
-        forked.extend(fork_scene(scene, &o));
+        let states = fork_scene(scene, &o);
+        places.push((states.len(), Predictability::of(&states).label_and_action));
+        forked.extend(states);
     }
     let p = Predictability::of(&forked);
+    let told = label_and_action_by_place(&places);
     Ok(FrameCeiling {
         settings: settings.clone(),
         backend: net.numerics(),
@@ -284,7 +287,7 @@ pub fn measure(
         by_label,
         majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
         oracle: EventAccuracy { all: p.best.all, events: p.best.events },
-        label_and_action: EventAccuracy { all: p.label_and_action.all, events: p.label_and_action.events },
+        label_and_action: Some(EventAccuracy { all: told.all, events: told.events }),
     })
 }
 
@@ -311,17 +314,14 @@ impl FrameCeiling {
             "| | all three | handshake | eye contact | smile |".into(),
             "| --- | --- | --- | --- | --- |".into(),
         ];
-        let label_and_action = row(&self.label_and_action);
-        for (name, v) in [
-            ("the paper's Pnet (Table 1)", paper),
-            ("frame ceiling (test set)", ceiling),
-            ("knowing only the label and the action", label_and_action),
-            ("majority guess (test set)", majority),
-            ("hidden oracle (best possible)", oracle),
-        ] {
-            if name.starts_with("knowing") && self.label_and_action.all == 0.0 {
-                continue;
-            }
+        let rows = [
+            Some(("the paper's Pnet (Table 1)", paper)),
+            Some(("frame ceiling (test set)", ceiling)),
+            self.label_and_action.as_ref().map(|l| ("knowing only the label and the action, per place", row(l))),
+            Some(("majority guess (test set)", majority)),
+            Some(("hidden oracle (best possible)", oracle)),
+        ];
+        for (name, v) in rows.into_iter().flatten() {
             out.push(format!("| {name} | {:.3} | {:.3} | {:.3} | {:.3} |", v[0], v[1], v[2], v[3]));
         }
         for (name, parts) in [("by the action taken", &self.by_action), ("by the evaluators' label", &self.by_label)] {
@@ -442,10 +442,14 @@ mod tests {
             by_label: vec![],
             majority: EventAccuracy::default(),
             oracle: EventAccuracy::default(),
-            label_and_action: EventAccuracy::default(),
+            label_and_action: None,
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
+        // The committed ceiling predates the label-and-action figure: it still loads, without it.
+        let committed =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report/frame-ceiling.json");
+        assert_eq!(load_for(&committed, 198, 1, 560).unwrap().label_and_action, None);
         let e = load_for(&path, 100, 1, 560).unwrap_err().to_string();
         assert!(e.contains("198x198") && e.contains("100x100"), "{e}");
         std::fs::write(&path, b"{}").unwrap();
@@ -473,7 +477,9 @@ mod tests {
         assert!(c.curve[1].train_loss < c.curve[0].train_loss * 1.5);
         assert_eq!(c.test_steps, 48);
         assert!((0.0..=1.0).contains(&c.test.all) && c.oracle.all > 0.0);
-        assert!(c.label_and_action.all > 0.0 && c.label_and_action.all <= c.oracle.all + 0.05);
+        let told = c.label_and_action.expect("measured");
+        assert!(told.all > 0.0 && told.all <= c.oracle.all + 0.05);
+        assert!(c.table_lines().iter().any(|l| l.starts_with("| knowing only the label and the action")));
         assert!(c.table_lines().iter().any(|l| l.starts_with("| frame ceiling")));
         // Every test step is in one action's part, and every labelled one in one label's.
         assert_eq!(c.by_action.iter().map(|b| b.steps).sum::<usize>(), 48);

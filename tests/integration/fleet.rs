@@ -222,7 +222,7 @@ fn an_outage_of_the_router_loses_no_step_and_does_not_slow_the_robots() {
 fn the_replay_log_exports_as_a_dataset_that_reads_back_and_trains() {
     use hri_common::dataset::DatasetReader;
     use hri_common::fleet::StepMessage;
-    use hri_learner::replay_service::log::scan_records;
+    use hri_learner::replay_service::log::LogSnapshot;
     use std::collections::HashMap;
 
     let bench = Bench::new();
@@ -250,11 +250,13 @@ fn the_replay_log_exports_as_a_dataset_that_reads_back_and_trains() {
 
     // What the log holds, by robot and (episode, step).
     let mut logged: HashMap<(String, u32, u32), StepMessage> = HashMap::new();
-    scan_records(&log_dir, |_, bytes| {
-        let m = StepMessage::from_bytes(bytes).unwrap();
-        logged.insert((m.robot.site.clone(), m.episode, m.step), m);
-    })
-    .unwrap();
+    LogSnapshot::open(&log_dir)
+        .unwrap()
+        .scan(|_, bytes| {
+            let m = StepMessage::from_bytes(bytes).unwrap();
+            logged.insert((m.robot.site.clone(), m.episode, m.step), m);
+        })
+        .unwrap();
     assert_eq!(logged.len(), 2 * STEPS);
     let robot_episodes: std::collections::HashSet<(String, u32)> =
         logged.keys().map(|(site, episode, _)| (site.clone(), *episode)).collect();

@@ -34,8 +34,9 @@ pub struct Predictability {
     /// The label is read from what the frames show (`sim::evaluator`), so this
     /// is a ceiling of what is observable, coarse as the four labels are: a
     /// Pnet that reads the label off the frames reaches it, and one that
-    /// reads more can pass it. Cross-fitted as `best`. (Zero in figures
-    /// written before it was measured.)
+    /// reads more can pass it. Cross-fitted as `best`. Over several places,
+    /// take it per place ([`label_and_action_by_place`]): the background
+    /// shows which place it is. (Zero in figures written before it was measured.)
     #[serde(default)]
     pub label_and_action: Accuracy,
     /// States in which some action's every event is below 0.05 or at least 0.95.
@@ -74,6 +75,21 @@ impl Predictability {
             confident_states: confident as f64 / states.len().max(1) as f64,
         }
     }
+}
+
+/// [`Predictability::label_and_action`] of each place, `(states, figure)`,
+/// averaged over the places' states: one predictor per place.
+pub fn label_and_action_by_place(places: &[(usize, Accuracy)]) -> Accuracy {
+    let n = places.iter().map(|(k, _)| *k).sum::<usize>().max(1) as f64;
+    let mut out = Accuracy::default();
+    for (k, a) in places {
+        let w = *k as f64 / n;
+        out.all += w * a.all;
+        for j in 0..NUM_EVENTS {
+            out.events[j] += w * a.events[j];
+        }
+    }
+    out
 }
 
 /// See [`Predictability::label_and_action`]: the outcomes pooled per (label,

@@ -372,7 +372,9 @@ fn table1(md: &mut String, r: &ReportResults) {
     };
     let label_and_action = |i: usize| {
         r.oracle.as_ref().map_or("-".to_string(), |o| {
-            let l = &o.pooled.predictability.label_and_action;
+            // One predictor per place, as the frames show which place it is.
+            let places: Vec<_> = o.scenes.iter().map(|s| (s.states, s.predictability.label_and_action)).collect();
+            let l = hri_actor::oracle::ceilings::label_and_action_by_place(&places);
             if l.all == 0.0 {
                 return "-".to_string();
             }

@@ -42,18 +42,20 @@ struct ExportArgs {
     /// Only this site's steps (repeatable).
     #[arg(long = "site")]
     sites: Vec<String>,
-    /// Only this robot's steps, by its id at its site (repeatable).
+    /// Only this robot's steps: `site/robot`, or a robot id at every site taken (repeatable).
     #[arg(long = "robot")]
     robots: Vec<String>,
-    /// Only the selected steps FROM..TO (from 0, oldest first, TO excluded).
+    /// Only the selected records FROM..TO or FROM.. (from 0, in the order the
+    /// log holds them now, oldest first, TO excluded). These are positions in
+    /// the log, not the robots' step indices (sources.csv gives those).
     #[arg(long, value_parser = parse_range)]
-    steps: Option<(u64, u64)>,
+    records: Option<(u64, Option<u64>)>,
 }
 
-fn parse_range(s: &str) -> Result<(u64, u64), String> {
-    let (from, to) = s.split_once("..").ok_or_else(|| format!("{s:?} is not FROM..TO (e.g. 0..5000)"))?;
+fn parse_range(s: &str) -> Result<(u64, Option<u64>), String> {
+    let (from, to) = s.split_once("..").ok_or_else(|| format!("{s:?} is not FROM..TO or FROM.. (e.g. 0..5000)"))?;
     let n = |v: &str| v.trim().parse::<u64>().map_err(|e| format!("{v:?} in {s:?}: {e}"));
-    Ok((n(from)?, n(to)?))
+    Ok((n(from)?, if to.trim().is_empty() { None } else { Some(n(to)?) }))
 }
 
 #[derive(Args)]
@@ -95,7 +97,7 @@ fn main() -> Result<()> {
 }
 
 fn run_export(args: ExportArgs) -> Result<()> {
-    let filter = ExportFilter { sites: args.sites, robots: args.robots, range: args.steps };
+    let filter = ExportFilter { sites: args.sites, robots: args.robots, records: args.records };
     let summary = export(&args.dir, &args.out, &filter, |done, total| {
         if done % 500 == 0 || done == total {
             eprintln!("exported {done} of {total} steps");

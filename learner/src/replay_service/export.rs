@@ -13,10 +13,12 @@
 //! which robot each dataset episode came from.
 //!
 //! The log is read without being changed, so an export may run beside the
-//! service; a segment the service drops meanwhile (FIFO compaction) ends the
-//! export with an error rather than a dataset with a hole in it.
+//! service: every segment is opened at the start ([`LogSnapshot`]), so one
+//! the service drops meanwhile (FIFO compaction) is still read whole. The
+//! dataset is written into a staging folder beside `out` and renamed to it
+//! when complete, so a failed export leaves no half dataset under `out`.
 
-use super::log::{read_record_at, scan_records, RecordAt};
+use super::log::{LogSnapshot, RecordAt};
 use crate::{LearnerError, Result};
 use hri_common::dataset::DatasetWriter;
 use hri_common::fleet::{RobotId, StepMessage};
@@ -30,17 +32,38 @@ pub const SOURCES_FILE: &str = "sources.csv";
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ExportFilter {
     pub sites: Vec<String>,
-    /// Robot ids (the robot part of `site/robot`), at any of the sites taken.
+    /// Robots, as `site/robot` (one robot) or a robot id alone (that id at
+    /// every site taken).
     pub robots: Vec<String>,
-    /// The selected steps from the `from`-th to before the `to`-th, counted
-    /// from 0 in the order the log holds them (oldest first).
-    pub range: Option<(u64, u64)>,
+    /// The selected records from the `from`-th to before the `to`-th (None:
+    /// to the end), counted from 0 in the order the log holds them now,
+    /// oldest first. Not the robots' own step indices: the log's oldest
+    /// record moves on as the service drops old segments.
+    pub records: Option<(u64, Option<u64>)>,
 }
 
 impl ExportFilter {
     fn takes(&self, robot: &RobotId) -> bool {
+        let named = |r: &String| match r.split_once('/') {
+            Some((site, id)) => site == robot.site && id == robot.robot,
+            None => *r == robot.robot,
+        };
         (self.sites.is_empty() || self.sites.contains(&robot.site))
-            && (self.robots.is_empty() || self.robots.contains(&robot.robot))
+            && (self.robots.is_empty() || self.robots.iter().any(named))
+    }
+
+    fn in_range(&self, position: u64) -> bool {
+        self.records.is_none_or(|(from, to)| position >= from && to.is_none_or(|to| position < to))
+    }
+
+    fn describe(&self) -> String {
+        let list = |v: &[String]| if v.is_empty() { "all".to_string() } else { v.join(",") };
+        let records = match self.records {
+            None => "all".to_string(),
+            Some((from, Some(to))) => format!("{from}..{to}"),
+            Some((from, None)) => format!("{from}.."),
+        };
+        format!("sites {}, robots {}, records {records}", list(&self.sites), list(&self.robots))
     }
 }
 
@@ -77,13 +100,22 @@ pub fn export(
     filter: &ExportFilter,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<ExportSummary> {
-    if let Some((from, to)) = filter.range {
+    if let Some((from, Some(to))) = filter.records {
         if from >= to {
             return Err(LearnerError::Config(format!(
-                "the step range {from}..{to} is empty: give FROM..TO with FROM < TO"
+                "the record range {from}..{to} is empty: give FROM..TO with FROM < TO, or FROM.."
             )));
         }
     }
+    // Refused before the log is read: a dataset is never overwritten or mixed into.
+    let taken = out.exists() && (!out.is_dir() || std::fs::read_dir(out).map_or(true, |mut d| d.next().is_some()));
+    if taken {
+        return Err(LearnerError::Config(format!(
+            "{} exists and is not an empty folder: give a new --out (an export never writes over a dataset)",
+            out.display()
+        )));
+    }
+    let snapshot = LogSnapshot::open(log_dir)?;
     let mut summary = ExportSummary::default();
     // (robot, outbox, episode) of each group, in the order the log first holds them.
     let mut groups: Vec<(RobotId, u64, u32)> = Vec::new();
@@ -93,7 +125,7 @@ pub fn export(
     let mut frame_size = None;
     let mut selected = 0u64;
     let mut robots_in_log: BTreeMap<String, u64> = BTreeMap::new();
-    summary.scanned = scan_records(log_dir, |at, bytes| {
+    summary.scanned = snapshot.scan(|at, bytes| {
         let Ok(m) = StepMessage::from_bytes(bytes) else {
             summary.unreadable += 1;
             return;
@@ -104,7 +136,7 @@ pub fn export(
         }
         let position = selected;
         selected += 1;
-        if filter.range.is_some_and(|(from, to)| position < from || position >= to) {
+        if !filter.in_range(position) {
             return;
         }
         let size = *frame_size.get_or_insert(m.state.frame_size);
@@ -130,29 +162,31 @@ pub fn export(
             robots_in_log.iter().map(|(r, n)| format!("{r} ({n})")).collect::<Vec<_>>().join(", ")
         };
         return Err(LearnerError::Config(format!(
-            "nothing to export from {}: the log holds {} steps, of robots {held}; none is taken by the sites {:?}, robots {:?} and range {:?} given",
+            "nothing to export from {}: the log holds {} steps, of robots {held}; the sites and robots asked for ({}) take {selected} of them, none in the record range",
             log_dir.display(),
             summary.scanned,
-            filter.sites,
-            filter.robots,
-            filter.range
+            filter.describe(),
         )));
     };
     // The dataset's order: episode by episode, each by step index.
     entries.sort_by_key(|e| (e.group, e.step));
     let description = format!(
-        "exported by hri-replay export from the replay log {} ({} of its {} steps; sites {}, robots {}); {SOURCES_FILE} names each episode's robot",
+        "exported by hri-replay export from the replay log {} ({} of its {} steps; {}); {SOURCES_FILE} names each episode's robot",
         log_dir.display(),
         entries.len(),
         summary.scanned,
-        if filter.sites.is_empty() { "all".into() } else { filter.sites.join(",") },
-        if filter.robots.is_empty() { "all".into() } else { filter.robots.join(",") },
+        filter.describe(),
     );
-    let mut writer = DatasetWriter::create(out, frame_size as usize, &description)?;
+    let staging = staging_dir(out);
+    if staging.exists() {
+        // A failed export's leftovers, named by us.
+        std::fs::remove_dir_all(&staging).map_err(|source| LearnerError::Io { path: staging.clone(), source })?;
+    }
+    let mut writer = DatasetWriter::create(&staging, frame_size as usize, &description)?;
     let mut per_group: Vec<(u64, u32, u32)> = vec![(0, u32::MAX, 0); groups.len()];
     let total = entries.len() as u64;
     for (i, e) in entries.iter().enumerate() {
-        let m = StepMessage::from_bytes(&read_record_at(log_dir, e.at)?)?;
+        let m = StepMessage::from_bytes(&snapshot.read_at(e.at)?)?;
         *summary.by_robot.entry(m.robot.to_string()).or_default() += 1;
         let mut step = m.into_step();
         step.episode = e.group as u32;
@@ -166,12 +200,22 @@ pub fn export(
         sources
             .push_str(&format!("{k},{},{},{outbox:016x},{episode},{steps},{first},{last}\n", robot.site, robot.robot));
     }
-    hri_common::durable::write_file(&out.join(SOURCES_FILE), sources.as_bytes())
+    hri_common::durable::write_file(&staging.join(SOURCES_FILE), sources.as_bytes())
         .map_err(|e| LearnerError::Io { path: e.path.clone(), source: e.into() })?;
     let manifest = writer.finish()?;
+    if out.exists() {
+        std::fs::remove_dir(out).map_err(|source| LearnerError::Io { path: out.to_path_buf(), source })?;
+    }
+    std::fs::rename(&staging, out).map_err(|source| LearnerError::Io { path: out.to_path_buf(), source })?;
     summary.exported = manifest.steps as u64;
     summary.episodes = manifest.episodes;
     Ok(summary)
+}
+
+/// Where an export into `out` is written until it is complete: beside it.
+fn staging_dir(out: &Path) -> std::path::PathBuf {
+    let name = out.file_name().map_or("export".into(), |n| n.to_string_lossy().into_owned());
+    out.with_file_name(format!(".{name}.export-partial"))
 }
 
 #[cfg(test)]
@@ -248,7 +292,7 @@ mod tests {
         assert!(sources.contains("\n1,hall,r2,0000000000000007,0,4,0,4\n"), "{sources}");
 
         let part = dir.path().join("part");
-        let only = ExportFilter { sites: vec!["hall".into()], range: Some((1, 3)), ..Default::default() };
+        let only = ExportFilter { sites: vec!["hall".into()], records: Some((1, Some(3))), ..Default::default() };
         let s = export(&log_dir, &part, &only, |_, _| ()).unwrap();
         assert_eq!((s.exported, s.episodes), (2, 1));
         let steps = DatasetReader::open(&part).unwrap().read_all().unwrap();

@@ -9,7 +9,7 @@
 //! Segments whose steps have all been evicted from memory (FIFO) are deleted.
 
 use std::fs::{File, OpenOptions};
-use std::io::{self, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 const RECORD_HEADER: usize = 8;
@@ -167,120 +167,150 @@ fn segment_ids(dir: &Path) -> Result<Vec<u64>, LogError> {
     Ok(ids)
 }
 
-/// Reads every record of the log in `dir` in order, changing nothing, so it
-/// may run beside the service that writes it (an export): the record being
-/// written at the end of the last segment is left unread rather than cut.
-/// Returns how many records `each` saw.
-pub fn scan_records(dir: &Path, mut each: impl FnMut(RecordAt, &[u8])) -> Result<u64, LogError> {
-    if !dir.is_dir() {
-        return Err(LogError::Io {
-            path: dir.display().to_string(),
-            source: io::Error::new(io::ErrorKind::NotFound, "no replay log here (hri-replay --dir)"),
-        });
-    }
-    let ids = segment_ids(dir)?;
-    let mut n = 0;
-    for (k, &segment) in ids.iter().enumerate() {
-        let path = segment_path(dir, segment);
-        let mut records = Vec::new();
-        let mut offsets = Vec::new();
-        read_segment_into(&path, k + 1 == ids.len(), false, &mut records, &mut offsets)?;
-        for (bytes, offset) in records.iter().zip(offsets) {
-            each(RecordAt { segment, offset }, bytes);
-            n += 1;
-        }
-    }
-    Ok(n)
+/// What [`read_record`] found at an offset.
+enum RecordRead {
+    Whole(Vec<u8>),
+    /// The file ends inside the record (`what`: its header or its body).
+    Torn(&'static str),
+    /// The bytes do not match the checksum; the record would end at `end`.
+    BadChecksum {
+        end: u64,
+    },
 }
 
-/// The one record at `at` (found by [`scan_records`]), checked against its checksum.
-pub fn read_record_at(dir: &Path, at: RecordAt) -> Result<Vec<u8>, LogError> {
-    let path = segment_path(dir, at.segment);
-    let mut file = File::open(&path).map_err(|source| match source.kind() {
-        io::ErrorKind::NotFound => LogError::Io {
-            path: path.display().to_string(),
-            source: io::Error::new(
-                io::ErrorKind::NotFound,
-                "the segment was dropped after it was scanned: the running replay service compacted its log (run again, or export from a stopped service)",
-            ),
-        },
-        _ => LogError::Io { path: path.display().to_string(), source },
-    })?;
-    file.seek(SeekFrom::Start(at.offset)).map_err(io_err(&path))?;
-    let mut header = [0u8; RECORD_HEADER];
-    file.read_exact(&mut header).map_err(io_err(&path))?;
-    let size = u32::from_le_bytes(header[..4].try_into().expect("4 bytes")) as usize;
-    let crc = u32::from_le_bytes(header[4..].try_into().expect("4 bytes"));
-    let mut bytes = vec![0u8; size];
-    file.read_exact(&mut bytes).map_err(io_err(&path))?;
-    if crc32fast::hash(&bytes) != crc {
-        return Err(LogError::Corrupt {
-            path: path.display().to_string(),
-            offset: at.offset,
-            reason: "checksum mismatch".into(),
-        });
+/// Reads the record at `offset` of `file` (`len` bytes long), by position:
+/// the one reading of the record format, for the writer's open and for a
+/// snapshot alike.
+fn read_record(file: &File, path: &Path, offset: u64, len: u64) -> Result<RecordRead, LogError> {
+    use std::os::unix::fs::FileExt;
+    if len - offset < RECORD_HEADER as u64 {
+        return Ok(RecordRead::Torn("a record header"));
     }
-    Ok(bytes)
+    let mut header = [0u8; RECORD_HEADER];
+    file.read_exact_at(&mut header, offset).map_err(io_err(path))?;
+    let size = u32::from_le_bytes(header[..4].try_into().expect("4 bytes")) as u64;
+    let crc = u32::from_le_bytes(header[4..].try_into().expect("4 bytes"));
+    if len - offset - (RECORD_HEADER as u64) < size {
+        return Ok(RecordRead::Torn("a record"));
+    }
+    let mut bytes = vec![0u8; size as usize];
+    file.read_exact_at(&mut bytes, offset + RECORD_HEADER as u64).map_err(io_err(path))?;
+    if crc32fast::hash(&bytes) != crc {
+        return Ok(RecordRead::BadChecksum { end: offset + RECORD_HEADER as u64 + size });
+    }
+    Ok(RecordRead::Whole(bytes))
+}
+
+/// Walks the records of one segment in order, calling `each` with every
+/// whole one; returns where the whole records end. The end of the last
+/// segment may be torn (a record being written, or cut by a crash before
+/// its sync): there the walk stops; anywhere else it is corruption.
+fn walk_segment(file: &File, path: &Path, last: bool, mut each: impl FnMut(u64, Vec<u8>)) -> Result<u64, LogError> {
+    let len = file.metadata().map_err(io_err(path))?.len();
+    let corrupt = |offset: u64, reason: String| LogError::Corrupt { path: path.display().to_string(), offset, reason };
+    let mut offset = 0u64;
+    while offset < len {
+        match read_record(file, path, offset, len)? {
+            RecordRead::Whole(bytes) => {
+                let size = bytes.len() as u64;
+                each(offset, bytes);
+                offset += RECORD_HEADER as u64 + size;
+            }
+            RecordRead::Torn(_) if last => break,
+            RecordRead::Torn(what) => return Err(corrupt(offset, format!("{what} ends at byte {len}"))),
+            RecordRead::BadChecksum { end } if last && end == len => break,
+            RecordRead::BadChecksum { .. } => return Err(corrupt(offset, "checksum mismatch".into())),
+        }
+    }
+    Ok(offset)
 }
 
 /// Reads a segment's records into `out`; returns how many. In the last
 /// segment a torn tail is cut off; elsewhere it is corruption.
 fn read_segment(path: &Path, last: bool, out: &mut Vec<Vec<u8>>) -> Result<u64, LogError> {
-    read_segment_into(path, last, true, out, &mut Vec::new())
-}
-
-/// [`read_segment`], also giving each record's offset; a torn tail of the
-/// last segment is cut off only when `cut` (the writer opening its log).
-fn read_segment_into(
-    path: &Path,
-    last: bool,
-    cut: bool,
-    out: &mut Vec<Vec<u8>>,
-    offsets: &mut Vec<u64>,
-) -> Result<u64, LogError> {
-    let mut file = OpenOptions::new().read(true).write(cut).open(path).map_err(io_err(path))?;
-    let len = file.metadata().map_err(io_err(path))?.len();
-    let mut offset = 0u64;
+    let file = OpenOptions::new().read(true).write(true).open(path).map_err(io_err(path))?;
     let mut n = 0;
-    let corrupt = |offset: u64, reason: String| LogError::Corrupt { path: path.display().to_string(), offset, reason };
-    while offset < len {
-        let mut header = [0u8; RECORD_HEADER];
-        let torn = |what: &str| format!("{what} ends at byte {len}");
-        if len - offset < RECORD_HEADER as u64 {
-            if last {
-                break;
-            }
-            return Err(corrupt(offset, torn("a record header")));
-        }
-        file.read_exact(&mut header).map_err(io_err(path))?;
-        let size = u32::from_le_bytes(header[..4].try_into().expect("4 bytes")) as u64;
-        let crc = u32::from_le_bytes(header[4..].try_into().expect("4 bytes"));
-        if len - offset - (RECORD_HEADER as u64) < size {
-            if last {
-                break;
-            }
-            return Err(corrupt(offset, torn("a record")));
-        }
-        let mut bytes = vec![0u8; size as usize];
-        file.read_exact(&mut bytes).map_err(io_err(path))?;
-        if crc32fast::hash(&bytes) != crc {
-            if last && offset + RECORD_HEADER as u64 + size == len {
-                break;
-            }
-            return Err(corrupt(offset, "checksum mismatch".into()));
-        }
+    let end = walk_segment(&file, path, last, |_, bytes| {
         out.push(bytes);
-        offsets.push(offset);
         n += 1;
-        offset += RECORD_HEADER as u64 + size;
-    }
-    if offset < len && cut {
-        tracing::warn!(path = %path.display(), cut = len - offset, "cutting a torn record off the end of the replay log");
-        file.set_len(offset).map_err(io_err(path))?;
-        file.seek(SeekFrom::Start(offset)).map_err(io_err(path))?;
+    })?;
+    let len = file.metadata().map_err(io_err(path))?.len();
+    if end < len {
+        tracing::warn!(path = %path.display(), cut = len - end, "cutting a torn record off the end of the replay log");
+        file.set_len(end).map_err(io_err(path))?;
         file.sync_all().map_err(io_err(path))?;
     }
     Ok(n)
+}
+
+/// The log as it is at one moment, for reading beside the service that
+/// writes it (an export): every segment is opened read-only at once, so a
+/// segment the service drops afterwards (FIFO compaction) stays readable
+/// through its handle, and nothing is ever cut or changed: a record being
+/// written at the end of the last segment is left unread.
+pub struct LogSnapshot {
+    dir: PathBuf,
+    /// (segment id, its file), oldest first.
+    segments: Vec<(u64, File)>,
+}
+
+impl LogSnapshot {
+    pub fn open(dir: &Path) -> Result<LogSnapshot, LogError> {
+        let ids = if dir.is_dir() { segment_ids(dir)? } else { Vec::new() };
+        let mut segments = Vec::with_capacity(ids.len());
+        for id in ids {
+            match File::open(segment_path(dir, id)) {
+                Ok(file) => segments.push((id, file)),
+                // Dropped between the listing and the open: its steps had left the memory.
+                Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+                Err(e) => return Err(io_err(&segment_path(dir, id))(e)),
+            }
+        }
+        if segments.is_empty() {
+            return Err(LogError::Io {
+                path: dir.display().to_string(),
+                source: io::Error::new(
+                    io::ErrorKind::NotFound,
+                    "no replay log here: no segment-*.log files (give the replay service's --dir)",
+                ),
+            });
+        }
+        Ok(LogSnapshot { dir: dir.to_path_buf(), segments })
+    }
+
+    /// Calls `each` with every whole record in order, one at a time; returns how many.
+    pub fn scan(&self, mut each: impl FnMut(RecordAt, &[u8])) -> Result<u64, LogError> {
+        let mut n = 0;
+        for (k, (segment, file)) in self.segments.iter().enumerate() {
+            let path = segment_path(&self.dir, *segment);
+            walk_segment(file, &path, k + 1 == self.segments.len(), |offset, bytes| {
+                each(RecordAt { segment: *segment, offset }, &bytes);
+                n += 1;
+            })?;
+        }
+        Ok(n)
+    }
+
+    /// The one record at `at` (found by [`LogSnapshot::scan`]), checked against its checksum.
+    pub fn read_at(&self, at: RecordAt) -> Result<Vec<u8>, LogError> {
+        let path = segment_path(&self.dir, at.segment);
+        let corrupt = |reason: &str| LogError::Corrupt {
+            path: path.display().to_string(),
+            offset: at.offset,
+            reason: reason.to_string(),
+        };
+        let (_, file) = self
+            .segments
+            .iter()
+            .find(|(id, _)| *id == at.segment)
+            .ok_or_else(|| corrupt("not a segment of this snapshot"))?;
+        let len = file.metadata().map_err(io_err(&path))?.len();
+        match read_record(file, &path, at.offset, len)? {
+            RecordRead::Whole(bytes) => Ok(bytes),
+            RecordRead::Torn(what) => Err(corrupt(&format!("{what} ends at byte {len}"))),
+            RecordRead::BadChecksum { .. } => Err(corrupt("checksum mismatch")),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -309,10 +339,12 @@ mod tests {
     }
 
     /// An export reads the log beside the service that writes it: it sees
-    /// every whole record, each again by its position, and leaves a record
-    /// being written (a torn tail) in place for the writer.
+    /// every whole record, each again by its position, also after the
+    /// service dropped the segment, and leaves a record being written (a
+    /// torn tail: a short header, a short body, a body not yet matching its
+    /// checksum) in place for the writer.
     #[test]
-    fn a_scan_reads_every_record_and_changes_nothing() {
+    fn a_snapshot_reads_every_record_and_changes_nothing() {
         let dir = tempfile::tempdir().unwrap();
         let (mut log, _) = StepLog::open(dir.path(), 2).unwrap();
         for i in 0..5u8 {
@@ -321,22 +353,30 @@ mod tests {
         log.sync().unwrap();
         drop(log);
         let last = segment_path(dir.path(), 3);
-        let mut torn = std::fs::read(&last).unwrap();
-        torn.extend_from_slice(&[9, 0, 0, 0, 1, 2]);
-        std::fs::write(&last, &torn).unwrap();
-        let mut seen = Vec::new();
-        let n = scan_records(dir.path(), |at, bytes| seen.push((at, bytes.to_vec()))).unwrap();
-        assert_eq!(n, 5);
-        assert_eq!(seen.iter().map(|(_, b)| b[0]).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
-        assert_eq!(seen.iter().map(|(at, _)| at.segment).collect::<Vec<_>>(), vec![1, 1, 2, 2, 3]);
-        for (at, bytes) in &seen {
-            assert_eq!(&read_record_at(dir.path(), *at).unwrap(), bytes);
+        let whole = std::fs::read(&last).unwrap();
+        let mut bad_crc = whole[..RECORD_HEADER].to_vec();
+        bad_crc.extend_from_slice(&[4; 6]);
+        bad_crc[0] = 6;
+        for tail in [vec![9u8, 0, 0, 0, 1, 2], vec![7, 0, 0, 0, 1, 2, 3, 4, 5], bad_crc] {
+            let torn = [whole.clone(), tail].concat();
+            std::fs::write(&last, &torn).unwrap();
+            let snapshot = LogSnapshot::open(dir.path()).unwrap();
+            let mut seen = Vec::new();
+            let n = snapshot.scan(|at, bytes| seen.push((at, bytes.to_vec()))).unwrap();
+            assert_eq!(n, 5);
+            assert_eq!(seen.iter().map(|(_, b)| b[0]).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+            assert_eq!(seen.iter().map(|(at, _)| at.segment).collect::<Vec<_>>(), vec![1, 1, 2, 2, 3]);
+            // The service compacts: the snapshot still reads the dropped segment.
+            let first = std::fs::read(segment_path(dir.path(), 1)).unwrap();
+            std::fs::remove_file(segment_path(dir.path(), 1)).unwrap();
+            for (at, bytes) in &seen {
+                assert_eq!(&snapshot.read_at(*at).unwrap(), bytes);
+            }
+            std::fs::write(segment_path(dir.path(), 1), first).unwrap();
+            assert_eq!(std::fs::read(&last).unwrap(), torn, "the torn tail is the writer's to cut");
         }
-        assert_eq!(std::fs::read(&last).unwrap(), torn, "the torn tail is the writer's to cut");
-        std::fs::remove_file(segment_path(dir.path(), 1)).unwrap();
-        let e = read_record_at(dir.path(), seen[0].0).unwrap_err().to_string();
-        assert!(e.contains("compacted"), "{e}");
-        assert!(scan_records(&dir.path().join("none"), |_, _| ()).unwrap_err().to_string().contains("no replay log"));
+        let e = LogSnapshot::open(&dir.path().join("none")).err().unwrap().to_string();
+        assert!(e.contains("no replay log") && e.contains("--dir"), "{e}");
     }
 
     #[test]
