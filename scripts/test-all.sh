@@ -4,7 +4,8 @@
 # test, and ends with a summary of what ran:
 #
 #   - Debian packages, where missing and this runs as root: nftables and
-#     iproute2 (the network-fault test), python3-venv;
+#     iproute2 (the network-fault test), python3-venv, chromium and
+#     chromium-driver (the monitor's page in a headless browser);
 #   - venvs cached under ~/.cache/hri-fleet: eclipse-zenoh from PyPI (the
 #     foreign-client test), robot/python with its test extras (its pytest and
 #     the end-to-end robot tests), the torch==2.13.0 wheel (libtorch, for the
@@ -49,6 +50,9 @@ missing=()
 command -v nft >/dev/null 2>&1 || missing+=(nftables)
 command -v ip >/dev/null 2>&1 || missing+=(iproute2)
 python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || missing+=(python3-venv)
+# The monitor's page is checked in a real headless browser (tests/integration/monitor.rs).
+[ -x /usr/bin/chromium ] || missing+=(chromium)
+[ -x /usr/bin/chromedriver ] || missing+=(chromium-driver)
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     step "Debian packages: ${missing[*]}"

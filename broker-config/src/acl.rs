@@ -14,13 +14,13 @@
 //!
 //! | role (user) | may |
 //! | --- | --- |
-//! | `actor-{site}-{robot}` | put its own step key; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token; ask its own `io/act` |
+//! | `actor-{site}-{robot}` | put its own step and status keys; read its own ack, `model/qnet`, `model/qnet/latest`; its liveliness token; ask its own `io/act` |
 //! | `robot-{site}-{robot}` | the robot's driver (docs/robot-protocol.md): answer its own `io/act`, nothing else |
 //! | `replay` | read every step; put acks; answer `replay/*/sample` and `replay/*/stats` |
 //! | `learner` | put `model/qnet`, `model/pnet`, `learner/episode`; answer `model/qnet/latest`; ask the replay |
-//! | `monitor` | ask `replay/*/stats`; read `learner/episode` and liveliness |
+//! | `monitor` | ask `replay/*/stats`; read `learner/episode`, the robots' status and liveliness; never a step (frames), never a put |
 
-use hri_common::fleet::keys::{ALL_ALIVE, ALL_STEPS, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
+use hri_common::fleet::keys::{ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
 use hri_common::fleet::RobotId;
 use serde_json::{json, Value};
 
@@ -79,7 +79,8 @@ impl Acl {
             rule("actors-in-query", "ingress", &["query"], &[QNET_LATEST]),
             rule("actors-out", "egress", &["put"], &[QNET]),
             rule("actors-out-reply", "egress", &["reply"], &[QNET_LATEST]),
-            rule("actors-out-subscribers", "egress", &["declare_subscriber"], &[ALL_STEPS]),
+            // Where someone subscribes to what a robot puts: its steps, its status.
+            rule("actors-out-subscribers", "egress", &["declare_subscriber"], &[ALL_STEPS, ALL_STATUS]),
         ]);
     }
 
@@ -90,7 +91,8 @@ impl Acl {
             let own_step = robot.step_key();
             let own_ack = robot.ack_key();
             let own_alive = hri_common::fleet::keys::alive_key("actor", &format!("{}-{}", robot.site, robot.robot));
-            self.rules.push(rule(&format!("{user}-in"), "ingress", &["put"], &[&own_step]));
+            let own_status = robot.status_key();
+            self.rules.push(rule(&format!("{user}-in"), "ingress", &["put"], &[&own_step, &own_status]));
             self.rules.push(rule(&format!("{user}-in-ack"), "ingress", &["declare_subscriber"], &[&own_ack]));
             self.rules.push(rule(&format!("{user}-in-alive"), "ingress", &["liveliness_token"], &[&own_alive]));
             self.rules.push(rule(&format!("{user}-out-ack"), "egress", &["put"], &[&own_ack]));
@@ -153,6 +155,11 @@ fn site_keys(site: &str) -> (String, String) {
     (format!("hri/v1/site/{site}/robot/*/step"), format!("hri/v1/site/{site}/robot/*/ack"))
 }
 
+/// A site's robots' status key.
+fn site_status(site: &str) -> String {
+    format!("hri/v1/site/{site}/robot/*/status")
+}
+
 /// The central router's `access_control` section for a fleet of `robots`:
 /// the roles, each robot connecting directly, and for each site a site
 /// router (user `site-router-{site}`) that may carry its own site's robots
@@ -176,9 +183,13 @@ pub fn access_control(robots: &[RobotId]) -> Value {
         rule("monitor-in", "ingress", &["query"], &[REPLAY_STATS]),
         rule("monitor-in-reports", "ingress", &["declare_subscriber"], &[LEARNER_EPISODE]),
         rule("monitor-in-alive", "ingress", &["declare_liveliness_subscriber", "liveliness_query"], &[ALL_ALIVE]),
+        rule("monitor-in-status", "ingress", &["declare_subscriber"], &[ALL_STATUS]),
         rule("monitor-out", "egress", &["reply"], &[REPLAY_STATS]),
         rule("monitor-out-reports", "egress", &["put"], &[LEARNER_EPISODE]),
         rule("monitor-out-alive", "egress", &["liveliness_token"], &[ALL_ALIVE]),
+        rule("monitor-out-status", "egress", &["put"], &[ALL_STATUS]),
+        // A site router carries its robots' status up only where a monitor subscribes.
+        rule("site-routers-out-status", "egress", &["declare_subscriber"], &[ALL_STATUS]),
         // A site router routes its robots' queries up only if it knows the queryable.
         rule("site-routers-out-queryable", "egress", &["declare_queryable"], &[QNET_LATEST]),
     ]);
@@ -215,16 +226,18 @@ pub fn access_control(robots: &[RobotId]) -> Value {
             "monitor-in",
             "monitor-in-reports",
             "monitor-in-alive",
+            "monitor-in-status",
             "monitor-out",
             "monitor-out-reports",
             "monitor-out-alive",
+            "monitor-out-status",
         ]),
     );
     acl.robots(robots);
     for site in sites(robots) {
         let user = site_router_user(&site);
         let (steps, acks) = site_keys(&site);
-        acl.rules.push(rule(&format!("{user}-in"), "ingress", &["put"], &[&steps]));
+        acl.rules.push(rule(&format!("{user}-in"), "ingress", &["put"], &[&steps, &site_status(&site)]));
         acl.rules.push(rule(&format!("{user}-in-subscribe"), "ingress", &["declare_subscriber"], &[&acks, QNET]));
         acl.rules.push(rule(&format!("{user}-in-alive"), "ingress", &["liveliness_token"], &[ACTORS_ALIVE]));
         acl.rules.push(rule(&format!("{user}-out"), "egress", &["put"], &[&acks]));
@@ -238,6 +251,7 @@ pub fn access_control(robots: &[RobotId]) -> Value {
             "actors-out-reply",
             "actors-out-subscribers",
             "site-routers-out-queryable",
+            "site-routers-out-status",
         ]));
         acl.policy(&user, role(&user, &user), rules);
     }
@@ -256,9 +270,9 @@ pub fn site_router_access_control(site: &str, robots: &[RobotId]) -> Value {
     acl.rules.extend([
         rule("central-in", "ingress", &["put"], &[&acks, QNET]),
         rule("central-in-reply", "ingress", &["reply"], &[QNET_LATEST]),
-        rule("central-in-subscribers", "ingress", &["declare_subscriber"], &[ALL_STEPS]),
+        rule("central-in-subscribers", "ingress", &["declare_subscriber"], &[ALL_STEPS, ALL_STATUS]),
         rule("central-in-queryables", "ingress", &["declare_queryable"], &[QNET_LATEST]),
-        rule("central-out", "egress", &["put"], &[&steps]),
+        rule("central-out", "egress", &["put"], &[&steps, &site_status(site)]),
         rule("central-out-subscribers", "egress", &["declare_subscriber"], &[&acks, QNET]),
         rule("central-out-query", "egress", &["query"], &[QNET_LATEST]),
         rule("central-out-alive", "egress", &["liveliness_token"], &[ACTORS_ALIVE]),
@@ -304,8 +318,8 @@ mod tests {
         let keys_of = |id: &str| rules.iter().find(|r| r["id"] == id).unwrap()["key_exprs"].clone();
         assert_eq!(
             keys_of("actor-cafeteria-pepper-1-in"),
-            json!(["hri/v1/site/cafeteria/robot/pepper-1/step"]),
-            "an actor may put its own step key only"
+            json!(["hri/v1/site/cafeteria/robot/pepper-1/step", "hri/v1/site/cafeteria/robot/pepper-1/status"]),
+            "an actor may put its own step and status keys only"
         );
         // 3 roles, 2 robots and their 2 drivers, the router of each of their 2 sites.
         assert_eq!(acl["policies"].as_array().unwrap().len(), 9);
@@ -317,8 +331,8 @@ mod tests {
         );
         assert_eq!(
             keys_of("site-router-cafeteria-in"),
-            json!(["hri/v1/site/cafeteria/robot/*/step"]),
-            "a site router may put its own site's steps only"
+            json!(["hri/v1/site/cafeteria/robot/*/step", "hri/v1/site/cafeteria/robot/*/status"]),
+            "a site router may put its own site's steps and status only"
         );
         let site = site_router_access_control("cafeteria", &robots);
         let policies: Vec<&str> =

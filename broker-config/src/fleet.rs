@@ -3,7 +3,8 @@
 //! one replay-fed actor. It trains for a few episodes, lets every robot act
 //! on the newest weights, stops the actors (they drain their outboxes), and
 //! reports what happened, comparing each robot's steps with what the replay
-//! service stored.
+//! service stored. A monitor (`hri-monitor`) serves the fleet's live page
+//! beside it while it runs.
 
 use crate::acl::{actor_user, LEARNER_USER, MONITOR_USER, REPLAY_USER};
 use crate::processes::{start_with_env, wait_for_port, Binaries, Proc, ProcessError};
@@ -45,6 +46,9 @@ pub struct FleetOptions {
     pub secure: bool,
     /// A process to run beside the fleet (a test's foreign client).
     pub beside: Option<BesideSpec>,
+    /// Where the monitor serves the fleet's page (`hri-monitor --listen`;
+    /// port 0: any free one); None: no monitor.
+    pub monitor: Option<String>,
 }
 
 /// A process run beside the fleet, not part of it: started once every
@@ -69,6 +73,8 @@ pub struct FleetReport {
     pub refused_reports: u64,
     /// What the process beside the fleet printed on stdout.
     pub beside_stdout: Option<String>,
+    /// The monitor's page, while the fleet ran.
+    pub monitor_url: Option<String>,
     pub seconds: f64,
 }
 
@@ -334,6 +340,17 @@ impl Cmdlines {
         a
     }
 
+    /// The monitor, serving its page on `listen` (HOST:PORT), with the
+    /// robots' frames only if `frames`.
+    pub fn monitor(&self, listen: &str, frames: bool) -> Vec<String> {
+        let mut a = self.client("monitor.json5");
+        a.extend(["--listen".into(), listen.to_string()]);
+        if frames {
+            a.push("--frames".into());
+        }
+        a
+    }
+
     pub fn actor(&self, spec: &ActorSpec) -> Vec<String> {
         let mut a = vec!["run".to_string()];
         a.extend(self.client("actor.json5"));
@@ -458,6 +475,21 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
         extra: vec![],
     };
     let mut learner = cmd.start(bins, "hri-learner", "learner", &cmd.learner(&spec), Some(LEARNER_USER), &logs)?;
+    let (_monitor, monitor_url) = match &o.monitor {
+        // The page is for watching: a fleet whose monitor cannot start (its
+        // port taken, say) runs on without it, and says so.
+        Some(listen) => match start_monitor(bins, &cmd, listen, &logs) {
+            Ok((p, url)) => {
+                println!("the fleet's page: {url} (metrics: {url}metrics)");
+                (Some(p), Some(url))
+            }
+            Err(e) => {
+                println!("the fleet runs without its page: {e}");
+                (None, None)
+            }
+        },
+        None => (None, None),
+    };
 
     let session = match &secrets {
         Some(dir) => monitor_client(&o.configs, &endpoint, dir)?,
@@ -595,6 +627,42 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
         replay,
         refused_reports: refused_reports.load(Ordering::Relaxed),
         beside_stdout,
+        monitor_url,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Starts a monitor serving on `listen` (without frames) and waits for the
+/// address it prints.
+pub fn start_monitor(
+    bins: &Binaries,
+    cmd: &Cmdlines,
+    listen: &str,
+    logs: &Path,
+) -> Result<(Proc, String), ProcessError> {
+    start_monitor_named(bins, cmd, "monitor", &cmd.monitor(listen, false), logs)
+}
+
+/// Starts a monitor process `name` with `args` ([`Cmdlines::monitor`]) and
+/// waits for the address it prints.
+pub fn start_monitor_named(
+    bins: &Binaries,
+    cmd: &Cmdlines,
+    name: &str,
+    args: &[String],
+    logs: &Path,
+) -> Result<(Proc, String), ProcessError> {
+    let listen = args.iter().skip_while(|a| *a != "--listen").nth(1).cloned().unwrap_or_default();
+    let mut p = cmd.start(bins, "hri-monitor", name, args, Some(MONITOR_USER), logs)?;
+    let started = Instant::now();
+    loop {
+        let stdout = std::fs::read_to_string(&p.stdout).unwrap_or_default();
+        if let Some(url) = hri_common::fleet::monitor_address(&stdout) {
+            return Ok((p, url));
+        }
+        if !p.running() || started.elapsed() > Duration::from_secs(30) {
+            return Err(failed(name, format!("did not start serving on {listen}; log:\n{}", p.log_tail(10))));
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }

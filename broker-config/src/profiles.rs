@@ -24,7 +24,8 @@ macro_rules! shipped {
 }
 
 /// Everything on 127.0.0.1, plain TCP, no access control: the main job's default.
-pub const LOCAL: &[EmbeddedFile] = shipped!("local": "actor.json5", "learner.json5", "replay.json5", "router.json5");
+pub const LOCAL: &[EmbeddedFile] =
+    shipped!("local": "actor.json5", "learner.json5", "monitor.json5", "replay.json5", "router.json5");
 
 /// TLS with client certificates, a password per role and robot, access
 /// control (`secure/README.md`); `make-certs.sh` makes a test fleet's secrets.

@@ -335,6 +335,8 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
             pnet_loss: episode.pnet_loss,
             pnet_accuracy: episode.pnet_accuracy_all,
             mean_reward: episode.mean_reward,
+            mean_abs_td_error: episode.mean_abs_td_error,
+            mean_max_q: episode.mean_max_q,
             seconds: episode.seconds as f32,
             replay_steps: fleet_steps,
         };

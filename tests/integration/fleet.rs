@@ -23,10 +23,13 @@ fn the_fleet_trains_shares_weights_and_stores_every_step_once() {
     let dir = tempfile::tempdir().unwrap();
     let options = FleetOptions {
         replay_fed_steps: 60,
+        // As the main job runs it: with its monitor.
+        monitor: Some("127.0.0.1:0".into()),
         ..small_fleet(dir.path(), configs(), &["cafeteria", "reception", "common-room"], false)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
     println!("{}", report.render());
+    assert!(report.monitor_url.as_deref().is_some_and(|u| u.starts_with("http://127.0.0.1:")));
     assert_eq!(report.actors.len(), 4);
     assert!(report.newest_version() >= 2, "{:?}", report.episodes);
     for a in &report.actors {

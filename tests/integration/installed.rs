@@ -1,4 +1,4 @@
-//! The binaries run anywhere: the fleet's five binaries, copied out of the
+//! The binaries run anywhere: the fleet's six binaries, copied out of the
 //! target dir into a folder of their own (what `cargo install` gives, without
 //! a release build), run the main job from an empty folder outside the
 //! checkout. Nothing there but the binaries: the Zenoh configs and the
@@ -7,7 +7,7 @@
 use hri_broker::processes::{free_port, Binaries};
 use std::process::Command;
 
-const BINARIES: [&str; 5] = ["hri-fleet", "hri-router", "hri-replay", "hri-learner", "hri-actor"];
+const BINARIES: [&str; 6] = ["hri-fleet", "hri-router", "hri-replay", "hri-learner", "hri-actor", "hri-monitor"];
 
 #[test]
 fn hri_fleet_copied_out_of_the_checkout_runs_the_main_job_from_an_empty_folder() {
@@ -32,6 +32,8 @@ fn hri_fleet_copied_out_of_the_checkout_runs_the_main_job_from_an_empty_folder()
         .args(["--port", &free_port().to_string()])
         .args(["--episodes", "1", "--episode-steps", "40", "--minibuffer", "50", "--replays", "1"])
         .args(["--replay-fed-steps", "20", "--linger-s", "2", "--timeout-min", "5"])
+        // Its monitor on a free port: tests run side by side.
+        .args(["--monitor", "127.0.0.1:0"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -44,8 +46,9 @@ fn hri_fleet_copied_out_of_the_checkout_runs_the_main_job_from_an_empty_folder()
     );
     assert!(stdout.contains("every step stored exactly once (content compared): yes"), "{stdout}");
     assert!(stdout.contains("4 of 4 robots ended on the newest weights (version 1)"), "{stdout}");
+    assert!(stdout.contains("the fleet's page: http://127.0.0.1:"), "{stdout}");
     // The embedded defaults it ran with are written beside its run, for the reader.
-    for file in ["router.json5", "actor.json5", "replay.json5", "learner.json5", "toy-fast.toml"] {
+    for file in ["router.json5", "actor.json5", "replay.json5", "learner.json5", "monitor.json5", "toy-fast.toml"] {
         assert!(work.join("runs/fleet/configs").join(file).is_file(), "{file} not written");
     }
     println!(

@@ -4,6 +4,7 @@ mod durable;
 mod fleet;
 mod installed;
 mod learning;
+mod monitor;
 mod netns;
 mod resume;
 mod robot;

@@ -13,7 +13,7 @@ use hri_broker::fleet::{
 use hri_broker::processes::{free_port, wait_for_port, Binaries, Proc};
 use hri_broker::session::{CREDENTIALS_ENV, SECRETS_ENV};
 use hri_broker::{load_config_with, Endpoints};
-use hri_common::fleet::keys::{sample_key, ALL_STEPS, LEARNER_EPISODE, QNET, QNET_LATEST};
+use hri_common::fleet::keys::{sample_key, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE, QNET, QNET_LATEST};
 use hri_common::fleet::{RobotId, StepMessage, WeightsMessage, WeightsSigner};
 use hri_tests::{small_fleet, small_learner, TEST_FRAME_SIZE};
 use std::path::{Path, PathBuf};
@@ -156,6 +156,39 @@ fn the_secure_router_refuses_strangers_and_confines_each_role() {
     assert_eq!(got.0, 10, "the replay service gets each robot's own steps, and none put on another robot's key");
     assert_eq!(got.1, 0, "an actor read another site's steps (5 were put there by its robot, 7 by the other)");
     assert_eq!(got.2, 2, "weights from an actor reached a robot, or the learner's did not");
+}
+
+/// Issue 28: the monitor reads what its page shows (here: a robot's status)
+/// and cannot put a step, weights, an acknowledgement, a status or an
+/// episode report: each is counted where it would arrive.
+#[test]
+fn the_monitor_role_reads_status_and_cannot_put_anything() {
+    let router = SecureRouter::start();
+    let monitor = router.login("monitor.json5", "monitor");
+    let watcher = router.login("monitor.json5", "monitor");
+    let replay = router.login("replay.json5", "replay");
+    let cafeteria = router.login("actor.json5", "actor-cafeteria-pepper-1");
+    let reception = router.login("actor.json5", "actor-reception-pepper-1");
+    let (statuses, _s1) = counter(&watcher, ALL_STATUS);
+    let (reports, _s2) = counter(&watcher, LEARNER_EPISODE);
+    let (steps, _s3) = counter(&replay, ALL_STEPS);
+    let (weights, _s4) = counter(&reception, QNET);
+    let (acks, _s5) = counter(&cafeteria, &robot("cafeteria").ack_key());
+    std::thread::sleep(Duration::from_secs(1));
+
+    // The control: a robot's own status reaches the monitor.
+    put(&cafeteria, &robot("cafeteria").status_key(), 3);
+    // The monitor's puts, on every key the fleet reads.
+    put(&monitor, &robot("reception").step_key(), 4);
+    put(&monitor, QNET, 4);
+    put(&monitor, &robot("cafeteria").ack_key(), 4);
+    put(&monitor, &robot("reception").status_key(), 4);
+    put(&monitor, LEARNER_EPISODE, 4);
+    std::thread::sleep(Duration::from_secs(2));
+    let got = [&statuses, &steps, &weights, &acks, &reports].map(|n| n.load(Ordering::SeqCst));
+    println!("status {}, steps {}, weights {}, acks {}, reports {}", got[0], got[1], got[2], got[3], got[4]);
+    assert_eq!(got[0], 3, "the monitor reads the robots' status, and only the robot's own got through");
+    assert_eq!(&got[1..], &[0, 0, 0, 0], "the monitor's credentials put a step, weights, an ack or a report");
 }
 
 /// A session at `endpoint` with `config` (a file of the secure profile), logged in as `user`.
@@ -604,10 +637,13 @@ fn the_main_jobs_settings_complete_on_the_secure_profile() {
     let options = FleetOptions {
         episodes: 3,
         replays: 3,
+        // The main job's monitor too, logged in as its role.
+        monitor: Some("127.0.0.1:0".into()),
         ..small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
     assert!(report.every_step_stored_once());
+    assert!(report.monitor_url.is_some());
 }
 
 /// A local-profile router (no access control at all: the misconfigured

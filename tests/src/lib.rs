@@ -2,6 +2,7 @@
 //! what the test tool `hri-foreign` reports.
 
 pub mod foreign;
+pub mod web;
 
 use hri_actor::env::toy::ToyEnvironment;
 use hri_actor::policy::RandomPolicy;
@@ -115,6 +116,7 @@ pub fn small_fleet(
         timeout: std::time::Duration::from_secs(600),
         secure,
         beside: None,
+        monitor: None,
     }
 }
 

@@ -6,6 +6,7 @@
 use super::epsilon::{EpsilonSchedule, EpsilonScope};
 use super::follower::{follow_weights, NewWeights, WeightsTrust};
 use super::outbox::Outbox;
+use super::status::{run_status, StatusBoard};
 use super::uplink::run_uplink;
 use crate::env::Environment;
 use crate::policy::{Choice, Policy, QnetPolicy, RandomPolicy};
@@ -160,6 +161,11 @@ async fn act(
     let follower = tokio::spawn(follow_weights(session.clone(), trust, frame_size, weights_tx, refused.clone()));
     let (stop_tx, stop_rx) = watch::channel(false);
     let uplink = tokio::spawn(run_uplink(session.clone(), robot.clone(), outbox.clone(), stop_rx, refused.clone()));
+    // The status goes on while the outbox drains, and says its last depth.
+    let board = Arc::new(Mutex::new(StatusBoard::default()));
+    let (status_stop_tx, status_stop_rx) = watch::channel(false);
+    let status =
+        tokio::spawn(run_status(session.clone(), robot.clone(), board.clone(), outbox.clone(), status_stop_rx));
 
     let stopping = Arc::new(AtomicBool::new(false));
     let flag = stopping.clone();
@@ -209,6 +215,7 @@ async fn act(
                 .map_err(|e| RecordError::Sink(e.to_string()))?;
             let depth = o.depth();
             drop(o);
+            board.lock().expect("status lock").step(step.action, step.events, choice.version, choice.epsilon);
             debug!(seq, action = %step.action, greedy = choice.greedy, "step");
             taken += 1;
             if last_readout.elapsed() >= readout_every {
@@ -257,6 +264,8 @@ async fn act(
     };
     follower.abort();
     shutdown_watch.abort();
+    let _ = status_stop_tx.send(true);
+    let _ = tokio::time::timeout(Duration::from_secs(2), status).await;
     let o = outbox.lock().expect("outbox lock");
     let taken = o.next_seq() as usize;
     Ok(ActorSummary {

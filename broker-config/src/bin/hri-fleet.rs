@@ -1,7 +1,7 @@
 //! `hri-fleet`: the main job. A whole fleet on this machine as separate
 //! processes (router, replay service, learner, three simulated robots at
-//! three sites and one replay-fed robot), a few episodes of training, and a
-//! report. Needs the workspace's binaries beside it (`cargo build --workspace
+//! three sites and one replay-fed robot, and a monitor serving the fleet's
+//! live page), a few episodes of training, and a report. Needs the workspace's binaries beside it (`cargo build --workspace
 //! --bins`, or `cargo install` of the crates); the configs are embedded, so it
 //! runs from any folder.
 
@@ -60,6 +60,12 @@ struct Cli {
     /// Give up after this many minutes.
     #[arg(long, default_value_t = 30)]
     timeout_min: u64,
+    /// Where the monitor serves the fleet's live page and /metrics while it runs.
+    #[arg(long, default_value = "127.0.0.1:9180")]
+    monitor: String,
+    /// Run without the monitor.
+    #[arg(long)]
+    no_monitor: bool,
 }
 
 const MARKER: &str = ".hri-fleet-run";
@@ -111,6 +117,7 @@ fn main() -> Result<()> {
         timeout: Duration::from_secs(cli.timeout_min * 60),
         secure: cli.secure,
         beside: None,
+        monitor: (!cli.no_monitor).then_some(cli.monitor),
     };
     println!("starting the fleet in {} (logs in {}/logs)", options.out.display(), options.out.display());
     let report = run_fleet(&Binaries::beside_current_exe(), &options)?;

@@ -9,6 +9,7 @@
 //! | --- | --- | --- | --- |
 //! | `hri/v1/site/{site}/robot/{robot}/step` | actor | replay service | one interaction step ([`super::StepMessage`]) |
 //! | `hri/v1/site/{site}/robot/{robot}/ack` | replay service | that actor | steps stored durably, up to a sequence number |
+//! | `hri/v1/site/{site}/robot/{robot}/status` | actor | monitors | what the robot does now, about once a second ([`super::RobotStatus`]) |
 //! | `hri/v1/site/{site}/robot/{robot}/io/act` | (queryable) the robot's driver | that robot's actor | one command, answered with the step's frames (docs/robot-protocol.md) |
 //! | `hri/v1/replay/{shard}/sample` | (queryable) | learner | a minibuffer of linked transitions |
 //! | `hri/v1/replay/{shard}/stats` | (queryable) | anyone | counts per site and robot, capacity, evictions |
@@ -25,6 +26,8 @@ pub const ROOT: &str = "hri/v1";
 
 /// All steps of all sites (the replay service's subscription).
 pub const ALL_STEPS: &str = "hri/v1/site/*/robot/*/step";
+/// Every robot's status (the monitor's subscription).
+pub const ALL_STATUS: &str = "hri/v1/site/*/robot/*/status";
 pub const QNET: &str = "hri/v1/model/qnet";
 pub const QNET_LATEST: &str = "hri/v1/model/qnet/latest";
 pub const PNET: &str = "hri/v1/model/pnet";
@@ -71,6 +74,11 @@ impl RobotId {
     /// Where the replay service acknowledges this robot's steps.
     pub fn ack_key(&self) -> String {
         format!("{ROOT}/site/{}/robot/{}/ack", self.site, self.robot)
+    }
+
+    /// Where this robot's actor puts its status.
+    pub fn status_key(&self) -> String {
+        format!("{ROOT}/site/{}/robot/{}/status", self.site, self.robot)
     }
 
     /// The robot driver's queryable: the actor asks it to act (or only to
@@ -129,6 +137,8 @@ mod tests {
         assert_eq!(RobotId::from_step_key("hri/v2/site/a/robot/b/step"), None);
         assert!(ALL_STEPS.starts_with(ROOT) && r.ack_key().ends_with("/ack"));
         assert_eq!(r.io_act_key(), "hri/v1/site/cafeteria/robot/pepper-1/io/act");
+        assert_eq!(r.status_key(), "hri/v1/site/cafeteria/robot/pepper-1/status");
+        assert_eq!(RobotId::from_step_key(&r.status_key()), None);
         // The driver's key is no step key: the replay service never takes frames from it.
         assert_eq!(RobotId::from_step_key(&r.io_act_key()), None);
         assert!(r.io_act_key().starts_with(r.io_keys().trim_end_matches("**")));

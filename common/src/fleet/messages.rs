@@ -350,6 +350,10 @@ pub struct EpisodeReport {
     pub pnet_loss: Option<f32>,
     pub pnet_accuracy: Option<f32>,
     pub mean_reward: f32,
+    /// Mean |TD error| of the phase's minibatches, per stream (grayscale, depth).
+    pub mean_abs_td_error: [f32; 2],
+    /// Mean of the greedy max-Q over the phase's minibatches, per stream.
+    pub mean_max_q: [f32; 2],
     pub seconds: f32,
     /// Steps stored in the replay service when the phase started.
     pub replay_steps: u64,
@@ -425,7 +429,23 @@ mod tests {
         let bytes = step_message(100).to_bytes();
         let mut other = bytes.clone();
         other[4..6].copy_from_slice(&(SCHEMA_VERSION + 1).to_le_bytes());
-        assert_eq!(StepMessage::from_bytes(&other), Err(WireError::Schema { found: 4, expected: 2 }));
+        assert_eq!(StepMessage::from_bytes(&other), Err(WireError::Schema { found: SCHEMA_VERSION + 1, expected: 2 }));
+        // An episode report of an older learner (no TD error or max-Q) is refused by name.
+        let report = EpisodeReport {
+            version: 1,
+            transitions: 2,
+            pnet_loss: None,
+            pnet_accuracy: None,
+            mean_reward: 0.0,
+            mean_abs_td_error: [0.5, 0.25],
+            mean_max_q: [1.0, 2.0],
+            seconds: 1.0,
+            replay_steps: 3,
+        };
+        assert_eq!(EpisodeReport::from_bytes(&report.to_bytes()), Ok(report.clone()));
+        let mut old_report = report.to_bytes();
+        old_report[4..6].copy_from_slice(&2u16.to_le_bytes());
+        assert_eq!(EpisodeReport::from_bytes(&old_report), Err(WireError::Schema { found: 2, expected: 4 }));
         let mut schema_1 = bytes.clone();
         schema_1[4..6].copy_from_slice(&1u16.to_le_bytes());
         assert!(StepMessage::from_bytes(&schema_1).is_ok(), "a schema-1 step is still read");
@@ -485,7 +505,7 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(512))]
         #[test]
-        fn random_bytes_never_panic(body in proptest::collection::vec(any::<u8>(), 0..256), kind in 1u8..8) {
+        fn random_bytes_never_panic(body in proptest::collection::vec(any::<u8>(), 0..256), kind in 1u8..9) {
             let mut bytes = b"HRIF".to_vec();
             bytes.extend_from_slice(&SCHEMA_VERSION.to_le_bytes());
             bytes.push(kind);
@@ -495,6 +515,7 @@ mod tests {
             let _ = ReplayStats::from_bytes(&bytes);
             let _ = WeightsMessage::from_bytes(&bytes);
             let _ = EpisodeReport::from_bytes(&bytes);
+            let _ = crate::fleet::RobotStatus::from_bytes(&bytes);
             let _ = AckMessage::from_bytes(&bytes[..bytes.len().min(HEADER_LEN + 3)]);
         }
 

@@ -7,6 +7,16 @@ use serde::{Deserialize, Serialize};
 /// The marker of the summary line on stdout.
 pub const SUMMARY_MARKER: &str = "HRI-ACTOR-SUMMARY ";
 
+/// The line on a monitor's stdout that gives its page's address (the
+/// launcher and the tests read it; with `--listen 127.0.0.1:0` the port is
+/// the system's pick).
+pub const MONITOR_SERVING_MARKER: &str = "hri-monitor: serving ";
+
+/// The page's address (`http://HOST:PORT/`) in a monitor's stdout, if it printed it.
+pub fn monitor_address(stdout: &str) -> Option<String> {
+    stdout.lines().find_map(|l| l.strip_prefix(MONITOR_SERVING_MARKER)).map(|a| a.trim().to_string())
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ActorSummary {
     pub site: String,

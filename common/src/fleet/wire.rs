@@ -14,7 +14,7 @@ use serde::Serialize;
 /// First bytes of every fleet message.
 pub const MAGIC: [u8; 4] = *b"HRIF";
 /// The newest schema of any kind of message (the highest [`schema_of`]).
-pub const SCHEMA_VERSION: u16 = 3;
+pub const SCHEMA_VERSION: u16 = 4;
 /// Magic, schema version (u16 LE), kind (u8).
 pub const HEADER_LEN: usize = 7;
 /// The largest message accepted, bytes: a sample chunk of 8 transitions at
@@ -32,12 +32,15 @@ pub enum MessageKind {
     Stats = 5,
     Weights = 6,
     EpisodeReport = 7,
+    RobotStatus = 8,
 }
 
 impl MessageKind {
     pub fn from_u8(v: u8) -> Option<MessageKind> {
         use MessageKind::*;
-        [Step, Ack, SampleRequest, SampleChunk, Stats, Weights, EpisodeReport].into_iter().find(|k| *k as u8 == v)
+        [Step, Ack, SampleRequest, SampleChunk, Stats, Weights, EpisodeReport, RobotStatus]
+            .into_iter()
+            .find(|k| *k as u8 == v)
     }
 }
 
@@ -66,18 +69,23 @@ pub enum WireError {
 /// kind that did not change: a robot of the last build still takes this
 /// build's acknowledgements and weights, and its steps are still stored.
 /// - 2: the replay's stats carry each stream's content digest (issue 19);
-/// - 3: the replay's stats count refused sample requests.
+/// - 3: the replay's stats count refused sample requests;
+/// - 4: the learner's episode reports carry TD error and max-Q, and robots
+///   put their status (issue 28).
 pub fn schema_of(kind: MessageKind) -> u16 {
     match kind {
+        MessageKind::EpisodeReport | MessageKind::RobotStatus => 4,
         MessageKind::Stats => 3,
         _ => 2,
     }
 }
 
 /// The oldest schema whose body of `kind` is today's: every kind but the
-/// stats has kept its body since schema 1.
+/// stats, the episode reports and the robots' status (new in 4) has kept its
+/// body since schema 1.
 fn oldest_readable(kind: MessageKind) -> u16 {
     match kind {
+        MessageKind::EpisodeReport | MessageKind::RobotStatus => 4,
         MessageKind::Stats => 3,
         _ => 1,
     }

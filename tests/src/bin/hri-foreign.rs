@@ -189,6 +189,8 @@ fn main() -> Result<()> {
         pnet_loss: None,
         pnet_accuracy: None,
         mean_reward: 0.0,
+        mean_abs_td_error: [0.0; 2],
+        mean_max_q: [0.0; 2],
         seconds: 0.0,
         replay_steps: 0,
     }

@@ -1,0 +1,235 @@
+//! `/metrics`: the page's figures in the Prometheus text format (0.0.4), for
+//! the Prometheus and Grafana an operator already runs. Names follow
+//! Prometheus conventions: `hri_` first, the unit in the name, counters end
+//! in `_total` (the encoder adds it), robots labelled by `site` and `robot`.
+//!
+//! Each scrape encodes a fresh registry from one [`Snapshot`], the one the
+//! page shows, so a scrape never mixes two moments.
+
+use crate::view::Snapshot;
+use prometheus_client::encoding::prometheus_text;
+use prometheus_client::metrics::counter::Counter;
+use prometheus_client::metrics::family::Family;
+use prometheus_client::metrics::gauge::Gauge;
+use prometheus_client::registry::Registry;
+use std::sync::atomic::AtomicU64;
+
+pub use prometheus_text::CONTENT_TYPE;
+
+type Labels = Vec<(&'static str, String)>;
+type Floats = Family<Labels, Gauge<f64, AtomicU64>>;
+type Counts = Family<Labels, Counter<u64>>;
+
+const ACTIONS: [&str; 4] = ["W", "LTH", "H", "HS"];
+const EVENTS: [&str; 3] = ["handshake", "eye_contact", "smile"];
+const STREAMS: [&str; 2] = ["grayscale", "depth"];
+
+/// Registers families as they are filled.
+struct Families<'a>(&'a mut Registry);
+
+impl Families<'_> {
+    fn gauges(&mut self, name: &str, help: &str, fill: impl FnOnce(&Floats)) {
+        let family = Floats::default();
+        fill(&family);
+        self.0.register(name, help, family);
+    }
+
+    fn counters(&mut self, name: &str, help: &str, fill: impl FnOnce(&Counts)) {
+        let family = Counts::default();
+        fill(&family);
+        self.0.register(name, help, family);
+    }
+}
+
+fn set(family: &Floats, labels: Labels, value: f64) {
+    family.get_or_create(&labels).set(value);
+}
+
+/// An f32 as the f64 with the same shortest decimal (0.4, not 0.4000000059604645).
+fn wide(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
+fn count(family: &Counts, labels: Labels, value: u64) {
+    family.get_or_create(&labels).inc_by(value);
+}
+
+/// The snapshot as Prometheus text.
+pub fn render(snap: &Snapshot) -> String {
+    let mut registry = Registry::default();
+    let mut f = Families(&mut registry);
+    let robot = |r: &crate::view::RobotRow| vec![("site", r.site.clone()), ("robot", r.robot.clone())];
+    let robots = &snap.robots;
+    f.gauges("hri_robot_up", "1 while the robot's liveliness token is declared and its status fresh", |g| {
+        robots.iter().for_each(|r| set(g, robot(r), r.up as u8 as f64))
+    });
+    f.counters("hri_robot_steps", "Steps the robot's actor took since it started (its status)", |c| {
+        robots.iter().for_each(|r| count(c, robot(r), r.steps))
+    });
+    f.gauges("hri_robot_steps_per_second", "The robot's pace over its last second", |g| {
+        robots.iter().for_each(|r| set(g, robot(r), wide(r.steps_per_second)))
+    });
+    f.gauges("hri_robot_outbox_steps", "Steps in the robot's outbox not yet acknowledged by the replay service", |g| {
+        robots.iter().for_each(|r| set(g, robot(r), r.outbox_depth as f64))
+    });
+    f.gauges("hri_robot_weights_version", "The Qnet weights version the robot acts with (0: none yet)", |g| {
+        robots.iter().for_each(|r| set(g, robot(r), r.version as f64))
+    });
+    f.gauges("hri_robot_epsilon_ratio", "The robot's epsilon (chance of a random action)", |g| {
+        robots.iter().for_each(|r| set(g, robot(r), wide(r.epsilon)))
+    });
+    f.gauges("hri_robot_action_ratio", "Share of each action over the robot's last steps", |g| {
+        for r in robots {
+            for (a, share) in ACTIONS.iter().zip(r.action_shares) {
+                let mut l = robot(r);
+                l.push(("action", a.to_string()));
+                set(g, l, wide(share));
+            }
+        }
+    });
+    f.gauges("hri_robot_event_ratio", "Share of the robot's last steps followed by each event", |g| {
+        for r in robots {
+            for (e, share) in EVENTS.iter().zip(r.event_shares) {
+                let mut l = robot(r);
+                l.push(("event", e.to_string()));
+                set(g, l, wide(share));
+            }
+        }
+    });
+    if let Some(stats) = &snap.replay.stats {
+        f.counters("hri_replay_stored_steps", "Distinct steps the replay service stored from the robot", |c| {
+            robots.iter().for_each(|r| count(c, robot(r), r.stored.unwrap_or(0)))
+        });
+        f.counters("hri_replay_duplicate_steps", "Steps received again and dropped as duplicates", |c| {
+            for r in robots {
+                let d = stats.robots.iter().filter(|s| s.robot.site == r.site && s.robot.robot == r.robot);
+                count(c, robot(r), d.map(|s| s.duplicates).sum());
+            }
+        });
+        let shard = || vec![("shard", stats.shard.clone())];
+        f.gauges("hri_replay_capacity_steps", "Steps the replay service keeps in memory at most", |g| {
+            set(g, shard(), stats.capacity as f64)
+        });
+        f.gauges("hri_replay_in_memory_steps", "Steps in the replay service's memory now", |g| {
+            set(g, shard(), stats.in_memory as f64)
+        });
+        f.gauges("hri_replay_sampleable_transitions", "Transitions that can be sampled now", |g| {
+            set(g, shard(), stats.sampleable as f64)
+        });
+        f.counters("hri_replay_evicted_steps", "Steps evicted from memory (still in the log)", |c| {
+            count(c, shard(), stats.evicted)
+        });
+        f.counters("hri_replay_refused_messages", "Messages the replay service refused, by any sender", |c| {
+            count(c, shard(), stats.refused)
+        });
+        f.counters("hri_replay_refused_sample_requests", "Sample requests the replay service refused", |c| {
+            count(c, shard(), stats.refused_requests)
+        });
+    }
+    f.gauges("hri_replay_up", "1 while a replay service's liveliness token is declared", |g| {
+        set(g, vec![], snap.replay.up as u8 as f64)
+    });
+    f.gauges("hri_learner_up", "1 while a learner's liveliness token is declared", |g| {
+        set(g, vec![], snap.learner.up as u8 as f64)
+    });
+    let episodes = &snap.learner.episodes;
+    f.counters("hri_learner_episodes", "Learning phases reported by the learner since the monitor started", |c| {
+        count(c, vec![], episodes.len() as u64)
+    });
+    if let Some(e) = episodes.last() {
+        f.gauges("hri_learner_weights_version", "The newest weights version the learner published", |g| {
+            set(g, vec![], e.version as f64)
+        });
+        f.gauges("hri_learner_transitions", "Transitions replayed in the newest learning phase", |g| {
+            set(g, vec![], e.transitions as f64)
+        });
+        if let Some(acc) = e.pnet_accuracy {
+            f.gauges(
+                "hri_learner_pnet_accuracy_ratio",
+                "Pnet accuracy (all three events right) in the newest phase",
+                |g| set(g, vec![], wide(acc)),
+            );
+        }
+        if let Some(loss) = e.pnet_loss {
+            f.gauges("hri_learner_pnet_loss", "Pnet's summed binary cross-entropy in the newest phase", |g| {
+                set(g, vec![], wide(loss))
+            });
+        }
+        f.gauges("hri_learner_mean_reward", "Mean reward of the newest phase's transitions", |g| {
+            set(g, vec![], wide(e.mean_reward))
+        });
+        f.gauges("hri_learner_td_error_abs_mean", "Mean |TD error| of the newest phase, per stream", |g| {
+            STREAMS.iter().zip(e.mean_abs_td_error).for_each(|(s, v)| set(g, vec![("stream", s.to_string())], wide(v)))
+        });
+        f.gauges("hri_learner_max_q_mean", "Mean greedy max-Q of the newest phase, per stream", |g| {
+            STREAMS.iter().zip(e.mean_max_q).for_each(|(s, v)| set(g, vec![("stream", s.to_string())], wide(v)))
+        });
+        f.gauges("hri_learner_episode_seconds", "How long the newest learning phase took", |g| {
+            set(g, vec![], wide(e.seconds))
+        });
+    }
+    f.counters("hri_monitor_refused_messages", "Messages the monitor could not read", |c| {
+        count(c, vec![], snap.refused)
+    });
+    let mut text = String::new();
+    prometheus_text::encode(&mut text, &registry).expect("writing to a String cannot fail");
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::view::FleetView;
+    use hri_common::fleet::{EpisodeReport, RobotStatus};
+    use std::time::Instant;
+
+    #[test]
+    fn the_text_parses_and_holds_the_snapshots_counts() {
+        let mut view = FleetView::new(false);
+        view.status(
+            RobotStatus {
+                steps_per_second: 9.0,
+                outbox_depth: 2,
+                version: 5,
+                epsilon: 0.1,
+                window: 10,
+                actions: [1, 2, 3, 4],
+                events: [1, 0, 2],
+                ..crate::view::test_status("common-room", 321)
+            },
+            Instant::now(),
+        );
+        view.alive("hri/v1/alive/actor/common-room-pepper-1", true);
+        view.episode(EpisodeReport {
+            version: 5,
+            transitions: 60,
+            pnet_loss: Some(1.5),
+            pnet_accuracy: Some(0.75),
+            mean_reward: 0.5,
+            mean_abs_td_error: [0.1, 0.2],
+            mean_max_q: [0.3, 0.4],
+            seconds: 2.0,
+            replay_steps: 400,
+        });
+        let text = render(&view.snapshot(Instant::now()));
+        let lines = text.lines().map(|l| Ok(l.to_string()));
+        let scrape = prometheus_parse::Scrape::parse(lines).unwrap();
+        let value = |name: &str, label: Option<(&str, &str)>| {
+            let s = scrape
+                .samples
+                .iter()
+                .find(|s| s.metric == name && label.is_none_or(|(k, v)| s.labels.get(k) == Some(v)))
+                .unwrap_or_else(|| panic!("no {name} {label:?} in\n{text}"));
+            match s.value {
+                prometheus_parse::Value::Counter(v) | prometheus_parse::Value::Gauge(v) => v,
+                ref other => panic!("{name}: {other:?}"),
+            }
+        };
+        assert_eq!(value("hri_robot_steps_total", Some(("site", "common-room"))), 321.0);
+        assert_eq!(value("hri_robot_up", Some(("robot", "pepper-1"))), 1.0);
+        assert_eq!(value("hri_robot_action_ratio", Some(("action", "HS"))), 0.4);
+        assert_eq!(value("hri_learner_td_error_abs_mean", Some(("stream", "depth"))), 0.2);
+        assert_eq!(value("hri_learner_weights_version", None), 5.0);
+        assert!(text.contains("# TYPE hri_robot_steps_total counter"), "{text}");
+    }
+}

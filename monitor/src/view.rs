@@ -1,0 +1,274 @@
+//! What the monitor knows of the fleet, and the snapshot of it that the page,
+//! `/api/fleet` and `/metrics` all read, so that the three always agree.
+//!
+//! A robot is *up* while its liveliness token is declared and its last
+//! status is under [`STALE_AFTER`] old: a robot that exits takes its token
+//! with it, and one that hangs or loses its link stops putting status.
+
+use crate::frames::LatestFrame;
+use hri_common::fleet::keys::{alive_key, ROOT};
+use hri_common::fleet::{EpisodeReport, ReplayStats, RobotId, RobotStatus};
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+/// A status older than this says the robot is down.
+pub const STALE_AFTER: Duration = Duration::from_secs(4);
+
+/// Episode reports kept for the charts (the paper's schedule has 14).
+pub const EPISODES_KEPT: usize = 1000;
+
+#[derive(Debug, Default)]
+pub struct FleetView {
+    statuses: BTreeMap<RobotId, (RobotStatus, Instant)>,
+    alive: BTreeSet<String>,
+    episodes: Vec<EpisodeReport>,
+    replay: Option<ReplayStats>,
+    /// Messages on the keys the monitor reads that it could not read.
+    refused: u64,
+    /// The robots' latest frames, only with `--frames` (None: off).
+    frames: Option<BTreeMap<RobotId, LatestFrame>>,
+}
+
+/// One robot, as the page shows it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotRow {
+    pub site: String,
+    pub robot: String,
+    pub up: bool,
+    /// Its liveliness token is declared.
+    pub alive: bool,
+    /// Seconds since its last status (None: never seen one).
+    pub status_age_s: Option<f32>,
+    pub steps: u64,
+    pub steps_per_second: f32,
+    pub outbox_depth: u64,
+    pub version: u64,
+    pub epsilon: f32,
+    /// Steps the shares below count.
+    pub window: u32,
+    /// Share of each action (W, LTH, H, HS) over the window.
+    pub action_shares: [f32; 4],
+    /// Share of steps followed by each event (handshake, eye contact, smile).
+    pub event_shares: [f32; 3],
+    /// Steps the replay service stored from it (all its outboxes), if it answered.
+    pub stored: Option<u64>,
+    /// A frame of it can be shown (`--frames` and one received).
+    pub has_frame: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LearnerRow {
+    pub up: bool,
+    pub episodes: Vec<EpisodeReport>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplayRow {
+    pub up: bool,
+    pub stats: Option<ReplayStats>,
+}
+
+/// Everything the page shows, at one moment.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Snapshot {
+    pub robots: Vec<RobotRow>,
+    pub learner: LearnerRow,
+    pub replay: ReplayRow,
+    /// Frames are shown (`--frames`).
+    pub frames: bool,
+    pub refused: u64,
+}
+
+fn share(n: u32, of: u32) -> f32 {
+    if of == 0 {
+        0.0
+    } else {
+        n as f32 / of as f32
+    }
+}
+
+impl FleetView {
+    pub fn new(frames: bool) -> FleetView {
+        FleetView { frames: frames.then(BTreeMap::new), ..FleetView::default() }
+    }
+
+    pub fn status(&mut self, status: RobotStatus, at: Instant) {
+        self.statuses.insert(status.robot.clone(), (status, at));
+    }
+
+    pub fn alive(&mut self, key: &str, declared: bool) {
+        if declared {
+            self.alive.insert(key.to_string());
+        } else {
+            self.alive.remove(key);
+        }
+    }
+
+    pub fn episode(&mut self, report: EpisodeReport) {
+        self.episodes.push(report);
+        if self.episodes.len() > EPISODES_KEPT {
+            self.episodes.remove(0);
+        }
+    }
+
+    pub fn replay(&mut self, stats: ReplayStats) {
+        self.replay = Some(stats);
+    }
+
+    pub fn refused(&mut self) {
+        self.refused += 1;
+    }
+
+    pub fn frames_enabled(&self) -> bool {
+        self.frames.is_some()
+    }
+
+    /// Keeps a robot's newest frame; ignored when frames are off.
+    pub fn frame(&mut self, robot: RobotId, frame: LatestFrame) {
+        if let Some(frames) = &mut self.frames {
+            frames.insert(robot, frame);
+        }
+    }
+
+    /// A robot's newest frame, only when frames are on.
+    pub fn latest_frame(&self, robot: &RobotId) -> Option<&LatestFrame> {
+        self.frames.as_ref()?.get(robot)
+    }
+
+    fn role_up(&self, role: &str) -> bool {
+        let prefix = format!("{ROOT}/alive/{role}/");
+        self.alive.iter().any(|k| k.starts_with(&prefix))
+    }
+
+    pub fn snapshot(&self, now: Instant) -> Snapshot {
+        // Every robot seen: by its status, or in the replay service's counts.
+        let mut ids: BTreeSet<RobotId> = self.statuses.keys().cloned().collect();
+        if let Some(stats) = &self.replay {
+            ids.extend(stats.robots.iter().map(|r| r.robot.clone()));
+        }
+        let robots = ids
+            .into_iter()
+            .map(|id| {
+                let alive = self.alive.contains(&alive_key("actor", &format!("{}-{}", id.site, id.robot)));
+                let status = self.statuses.get(&id);
+                let age = status.map(|(_, at)| now.saturating_duration_since(*at));
+                let stored = self
+                    .replay
+                    .as_ref()
+                    .filter(|s| s.robots.iter().any(|r| r.robot == id))
+                    .map(|s| s.robots.iter().filter(|r| r.robot == id).map(|r| r.stored).sum());
+                let mut row = RobotRow {
+                    site: id.site.clone(),
+                    robot: id.robot.clone(),
+                    up: alive && age.is_none_or(|a| a < STALE_AFTER),
+                    alive,
+                    status_age_s: age.map(|a| a.as_secs_f32()),
+                    steps: 0,
+                    steps_per_second: 0.0,
+                    outbox_depth: 0,
+                    version: 0,
+                    epsilon: 0.0,
+                    window: 0,
+                    action_shares: [0.0; 4],
+                    event_shares: [0.0; 3],
+                    stored,
+                    has_frame: self.latest_frame(&id).is_some(),
+                };
+                if let Some((s, _)) = status {
+                    row.steps = s.steps;
+                    row.steps_per_second = if row.up { s.steps_per_second } else { 0.0 };
+                    row.outbox_depth = s.outbox_depth;
+                    row.version = s.version;
+                    row.epsilon = s.epsilon;
+                    row.window = s.window;
+                    row.action_shares = s.actions.map(|n| share(n, s.window));
+                    row.event_shares = s.events.map(|n| share(n, s.window));
+                }
+                row
+            })
+            .collect();
+        Snapshot {
+            robots,
+            learner: LearnerRow { up: self.role_up("learner"), episodes: self.episodes.clone() },
+            replay: ReplayRow { up: self.role_up("replay"), stats: self.replay.clone() },
+            frames: self.frames.is_some(),
+            refused: self.refused,
+        }
+    }
+}
+
+/// A status of `site`/pepper-1 for the tests of this crate.
+#[cfg(test)]
+pub(crate) fn test_status(site: &str, steps: u64) -> RobotStatus {
+    RobotStatus {
+        robot: RobotId::new(site, "pepper-1").unwrap(),
+        steps,
+        steps_per_second: 10.0,
+        outbox_depth: 1,
+        version: 3,
+        epsilon: 0.5,
+        window: 4,
+        actions: [1, 1, 0, 2],
+        events: [1, 2, 0],
+        sent_ms: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hri_common::fleet::RobotCounts;
+
+    #[test]
+    fn a_robot_is_up_while_alive_and_fresh_and_down_after() {
+        let t0 = Instant::now();
+        let mut view = FleetView::new(false);
+        view.status(test_status("cafeteria", 40), t0);
+        view.alive("hri/v1/alive/actor/cafeteria-pepper-1", true);
+        let row = &view.snapshot(t0 + Duration::from_secs(1)).robots[0];
+        assert!(row.up && row.alive);
+        assert_eq!(
+            (row.steps, row.version, row.action_shares, row.event_shares),
+            (40, 3, [0.25, 0.25, 0.0, 0.5], [0.25, 0.5, 0.0])
+        );
+        // A status gone stale: down though the token is still there (a hung robot).
+        let stale = &view.snapshot(t0 + STALE_AFTER + Duration::from_millis(1)).robots[0];
+        assert!(!stale.up && stale.alive && stale.steps_per_second == 0.0);
+        // The token gone: down at once, its last counts kept.
+        view.alive("hri/v1/alive/actor/cafeteria-pepper-1", false);
+        let gone = &view.snapshot(t0).robots[0];
+        assert!(!gone.up && gone.steps == 40);
+    }
+
+    #[test]
+    fn robots_known_only_to_the_replay_service_are_listed_with_what_it_stored() {
+        let mut view = FleetView::new(false);
+        let counts = |site: &str, outbox: u64, stored: u64| RobotCounts {
+            robot: RobotId::new(site, "pepper-1").unwrap(),
+            outbox,
+            stored,
+            duplicates: 0,
+            next_expected: stored,
+            digest: String::new(),
+        };
+        view.replay(ReplayStats {
+            shard: "main".into(),
+            capacity: 100,
+            in_memory: 30,
+            sampleable: 29,
+            evicted: 0,
+            refused: 0,
+            beyond_window: 0,
+            refused_requests: 0,
+            // Two outboxes of one robot (a restart with a new outbox) count together.
+            robots: vec![counts("lab", 1, 10), counts("lab", 2, 5), counts("reception", 1, 15)],
+        });
+        view.alive("hri/v1/alive/replay/main", true);
+        let snap = view.snapshot(Instant::now());
+        let stored: Vec<(String, Option<u64>, bool)> =
+            snap.robots.iter().map(|r| (r.site.clone(), r.stored, r.up)).collect();
+        assert_eq!(stored, [("lab".into(), Some(15), false), ("reception".into(), Some(15), false)]);
+        assert!(snap.replay.up && !snap.learner.up && !snap.frames);
+    }
+}
