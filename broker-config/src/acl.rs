@@ -90,7 +90,7 @@ impl Acl {
             let user = actor_user(robot);
             let own_step = robot.step_key();
             let own_ack = robot.ack_key();
-            let own_alive = hri_common::fleet::keys::alive_key("actor", &format!("{}-{}", robot.site, robot.robot));
+            let own_alive = robot.alive_key();
             let own_status = robot.status_key();
             self.rules.push(rule(&format!("{user}-in"), "ingress", &["put"], &[&own_step, &own_status]));
             self.rules.push(rule(&format!("{user}-in-ack"), "ingress", &["declare_subscriber"], &[&own_ack]));
@@ -188,8 +188,6 @@ pub fn access_control(robots: &[RobotId]) -> Value {
         rule("monitor-out-reports", "egress", &["put"], &[LEARNER_EPISODE]),
         rule("monitor-out-alive", "egress", &["liveliness_token"], &[ALL_ALIVE]),
         rule("monitor-out-status", "egress", &["put"], &[ALL_STATUS]),
-        // A site router carries its robots' status up only where a monitor subscribes.
-        rule("site-routers-out-status", "egress", &["declare_subscriber"], &[ALL_STATUS]),
         // A site router routes its robots' queries up only if it knows the queryable.
         rule("site-routers-out-queryable", "egress", &["declare_queryable"], &[QNET_LATEST]),
     ]);
@@ -251,7 +249,6 @@ pub fn access_control(robots: &[RobotId]) -> Value {
             "actors-out-reply",
             "actors-out-subscribers",
             "site-routers-out-queryable",
-            "site-routers-out-status",
         ]));
         acl.policy(&user, role(&user, &user), rules);
     }

@@ -37,12 +37,22 @@ pub async fn run(
     frames: bool,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<(), MonitorError> {
-    let view = Arc::new(Mutex::new(view::FleetView::new(frames)));
+    let view = Arc::new(Mutex::new(view::FleetView::new(shard, frames)));
     let _watch = watch::watch(&session, view.clone(), shard).await?;
     let listener =
         tokio::net::TcpListener::bind(listen).await.map_err(|source| MonitorError::Listen { addr: listen, source })?;
     let addr = listener.local_addr().map_err(|source| MonitorError::Listen { addr: listen, source })?;
     println!("{}http://{addr}/", hri_common::fleet::MONITOR_SERVING_MARKER);
     tracing::info!(%addr, frames, "serving the fleet's page and /metrics");
-    axum::serve(listener, server::router(view)).with_graceful_shutdown(shutdown).await.map_err(MonitorError::Serve)
+    // On shutdown the event streams end first, so that open pages let the
+    // graceful shutdown finish.
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let shutdown = async move {
+        shutdown.await;
+        let _ = stop_tx.send(true);
+    };
+    axum::serve(listener, server::router(view, stop_rx))
+        .with_graceful_shutdown(shutdown)
+        .await
+        .map_err(MonitorError::Serve)
 }

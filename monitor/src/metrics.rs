@@ -101,10 +101,7 @@ pub fn render(snap: &Snapshot) -> String {
             robots.iter().for_each(|r| count(c, robot(r), r.stored.unwrap_or(0)))
         });
         f.counters("hri_replay_duplicate_steps", "Steps received again and dropped as duplicates", |c| {
-            for r in robots {
-                let d = stats.robots.iter().filter(|s| s.robot.site == r.site && s.robot.robot == r.robot);
-                count(c, robot(r), d.map(|s| s.duplicates).sum());
-            }
+            robots.iter().for_each(|r| count(c, robot(r), r.duplicates.unwrap_or(0)))
         });
         let shard = || vec![("shard", stats.shard.clone())];
         f.gauges("hri_replay_capacity_steps", "Steps the replay service keeps in memory at most", |g| {
@@ -134,7 +131,7 @@ pub fn render(snap: &Snapshot) -> String {
     });
     let episodes = &snap.learner.episodes;
     f.counters("hri_learner_episodes", "Learning phases reported by the learner since the monitor started", |c| {
-        count(c, vec![], episodes.len() as u64)
+        count(c, vec![], snap.learner.episodes_seen)
     });
     if let Some(e) = episodes.last() {
         f.gauges("hri_learner_weights_version", "The newest weights version the learner published", |g| {
@@ -185,7 +182,7 @@ mod tests {
 
     #[test]
     fn the_text_parses_and_holds_the_snapshots_counts() {
-        let mut view = FleetView::new(false);
+        let mut view = FleetView::new("main", false);
         view.status(
             RobotStatus {
                 steps_per_second: 9.0,

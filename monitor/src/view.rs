@@ -3,13 +3,16 @@
 //!
 //! A robot is *up* while its liveliness token is declared and its last
 //! status is under [`STALE_AFTER`] old: a robot that exits takes its token
-//! with it, and one that hangs or loses its link stops putting status.
+//! with it, and one that hangs or loses its link stops putting status. A
+//! robot that has put no status yet (just started, or of a build before
+//! the status) is down until its first.
 
 use crate::frames::LatestFrame;
-use hri_common::fleet::keys::{alive_key, ROOT};
+use hri_common::fleet::keys::alive_key;
 use hri_common::fleet::{EpisodeReport, ReplayStats, RobotId, RobotStatus};
 use serde::Serialize;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 /// A status older than this says the robot is down.
@@ -18,11 +21,24 @@ pub const STALE_AFTER: Duration = Duration::from_secs(4);
 /// Episode reports kept for the charts (the paper's schedule has 14).
 pub const EPISODES_KEPT: usize = 1000;
 
+/// The view as the Zenoh callbacks and the web handlers share it.
+pub type SharedView = Arc<Mutex<FleetView>>;
+
+/// Locks the view. A panic elsewhere while it was held leaves it as it was
+/// (every change to it is one assignment), so the monitor goes on serving.
+pub fn lock(view: &SharedView) -> MutexGuard<'_, FleetView> {
+    view.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
 #[derive(Debug, Default)]
 pub struct FleetView {
+    /// The replay shard watched: its service's and learner's tokens say whether they are up.
+    shard: String,
     statuses: BTreeMap<RobotId, (RobotStatus, Instant)>,
     alive: BTreeSet<String>,
-    episodes: Vec<EpisodeReport>,
+    episodes: VecDeque<EpisodeReport>,
+    /// Episode reports seen since the monitor started (not only those kept).
+    episodes_seen: u64,
     replay: Option<ReplayStats>,
     /// Messages on the keys the monitor reads that it could not read.
     refused: u64,
@@ -53,6 +69,8 @@ pub struct RobotRow {
     pub event_shares: [f32; 3],
     /// Steps the replay service stored from it (all its outboxes), if it answered.
     pub stored: Option<u64>,
+    /// Steps it received again and dropped as duplicates (all its outboxes).
+    pub duplicates: Option<u64>,
     /// A frame of it can be shown (`--frames` and one received).
     pub has_frame: bool,
 }
@@ -60,7 +78,10 @@ pub struct RobotRow {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LearnerRow {
     pub up: bool,
+    /// The newest [`EPISODES_KEPT`] reports, oldest first.
     pub episodes: Vec<EpisodeReport>,
+    /// Reports seen since the monitor started.
+    pub episodes_seen: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -78,6 +99,8 @@ pub struct Snapshot {
     /// Frames are shown (`--frames`).
     pub frames: bool,
     pub refused: u64,
+    /// [`STALE_AFTER`], for the page's legend.
+    pub stale_after_s: f32,
 }
 
 fn share(n: u32, of: u32) -> f32 {
@@ -89,8 +112,9 @@ fn share(n: u32, of: u32) -> f32 {
 }
 
 impl FleetView {
-    pub fn new(frames: bool) -> FleetView {
-        FleetView { frames: frames.then(BTreeMap::new), ..FleetView::default() }
+    /// A view of the fleet around replay shard `shard`, keeping frames only if `frames`.
+    pub fn new(shard: &str, frames: bool) -> FleetView {
+        FleetView { shard: shard.to_string(), frames: frames.then(BTreeMap::new), ..FleetView::default() }
     }
 
     pub fn status(&mut self, status: RobotStatus, at: Instant) {
@@ -106,9 +130,10 @@ impl FleetView {
     }
 
     pub fn episode(&mut self, report: EpisodeReport) {
-        self.episodes.push(report);
+        self.episodes_seen += 1;
+        self.episodes.push_back(report);
         if self.episodes.len() > EPISODES_KEPT {
-            self.episodes.remove(0);
+            self.episodes.pop_front();
         }
     }
 
@@ -136,9 +161,10 @@ impl FleetView {
         self.frames.as_ref()?.get(robot)
     }
 
+    /// The replay service or the learner of the watched shard (both declare
+    /// their token under the shard's name).
     fn role_up(&self, role: &str) -> bool {
-        let prefix = format!("{ROOT}/alive/{role}/");
-        self.alive.iter().any(|k| k.starts_with(&prefix))
+        self.alive.contains(&alive_key(role, &self.shard))
     }
 
     pub fn snapshot(&self, now: Instant) -> Snapshot {
@@ -150,18 +176,19 @@ impl FleetView {
         let robots = ids
             .into_iter()
             .map(|id| {
-                let alive = self.alive.contains(&alive_key("actor", &format!("{}-{}", id.site, id.robot)));
+                let alive = self.alive.contains(&id.alive_key());
                 let status = self.statuses.get(&id);
                 let age = status.map(|(_, at)| now.saturating_duration_since(*at));
-                let stored = self
-                    .replay
-                    .as_ref()
-                    .filter(|s| s.robots.iter().any(|r| r.robot == id))
-                    .map(|s| s.robots.iter().filter(|r| r.robot == id).map(|r| r.stored).sum());
+                // Every outbox of the robot (a restart with a new outbox is a second stream).
+                let streams =
+                    self.replay.as_ref().map(|s| s.robots.iter().filter(|r| r.robot == id).collect::<Vec<_>>());
+                let streams = streams.filter(|s| !s.is_empty());
+                let stored = streams.as_ref().map(|s| s.iter().map(|r| r.stored).sum());
+                let duplicates = streams.as_ref().map(|s| s.iter().map(|r| r.duplicates).sum());
                 let mut row = RobotRow {
                     site: id.site.clone(),
                     robot: id.robot.clone(),
-                    up: alive && age.is_none_or(|a| a < STALE_AFTER),
+                    up: alive && age.is_some_and(|a| a < STALE_AFTER),
                     alive,
                     status_age_s: age.map(|a| a.as_secs_f32()),
                     steps: 0,
@@ -173,6 +200,7 @@ impl FleetView {
                     action_shares: [0.0; 4],
                     event_shares: [0.0; 3],
                     stored,
+                    duplicates,
                     has_frame: self.latest_frame(&id).is_some(),
                 };
                 if let Some((s, _)) = status {
@@ -190,10 +218,15 @@ impl FleetView {
             .collect();
         Snapshot {
             robots,
-            learner: LearnerRow { up: self.role_up("learner"), episodes: self.episodes.clone() },
+            learner: LearnerRow {
+                up: self.role_up("learner"),
+                episodes: self.episodes.iter().cloned().collect(),
+                episodes_seen: self.episodes_seen,
+            },
             replay: ReplayRow { up: self.role_up("replay"), stats: self.replay.clone() },
             frames: self.frames.is_some(),
             refused: self.refused,
+            stale_after_s: STALE_AFTER.as_secs_f32(),
         }
     }
 }
@@ -223,7 +256,7 @@ mod tests {
     #[test]
     fn a_robot_is_up_while_alive_and_fresh_and_down_after() {
         let t0 = Instant::now();
-        let mut view = FleetView::new(false);
+        let mut view = FleetView::new("main", false);
         view.status(test_status("cafeteria", 40), t0);
         view.alive("hri/v1/alive/actor/cafeteria-pepper-1", true);
         let row = &view.snapshot(t0 + Duration::from_secs(1)).robots[0];
@@ -243,7 +276,7 @@ mod tests {
 
     #[test]
     fn robots_known_only_to_the_replay_service_are_listed_with_what_it_stored() {
-        let mut view = FleetView::new(false);
+        let mut view = FleetView::new("main", false);
         let counts = |site: &str, outbox: u64, stored: u64| RobotCounts {
             robot: RobotId::new(site, "pepper-1").unwrap(),
             outbox,
@@ -265,10 +298,15 @@ mod tests {
             robots: vec![counts("lab", 1, 10), counts("lab", 2, 5), counts("reception", 1, 15)],
         });
         view.alive("hri/v1/alive/replay/main", true);
+        // Another shard's learner is not this shard's.
+        view.alive("hri/v1/alive/learner/other", true);
+        // A token but no status yet (just started, or a build before the status): down.
+        view.alive("hri/v1/alive/actor/lab-pepper-1", true);
         let snap = view.snapshot(Instant::now());
         let stored: Vec<(String, Option<u64>, bool)> =
             snap.robots.iter().map(|r| (r.site.clone(), r.stored, r.up)).collect();
         assert_eq!(stored, [("lab".into(), Some(15), false), ("reception".into(), Some(15), false)]);
         assert!(snap.replay.up && !snap.learner.up && !snap.frames);
+        assert!(snap.robots[0].alive && snap.robots[0].duplicates == Some(0));
     }
 }

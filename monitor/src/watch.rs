@@ -5,10 +5,9 @@
 //! role (`monitor`) may not, and the tests check the receiving side.
 
 use crate::frames::LatestFrame;
-use crate::view::FleetView;
+use crate::view::{lock, SharedView};
 use hri_common::fleet::keys::{stats_key, ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE};
 use hri_common::fleet::{EpisodeReport, ReplayStats, RobotStatus, StepMessage};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tracing::{debug, warn};
 use zenoh::sample::SampleKind;
@@ -44,13 +43,15 @@ fn failed(key: &'static str) -> impl FnOnce(zenoh::Error) -> WatchError {
 
 /// Starts watching the fleet through `session` into `view`, asking the
 /// replay shard `shard` for its stats.
-pub async fn watch(session: &zenoh::Session, view: Arc<Mutex<FleetView>>, shard: &str) -> Result<Watch, WatchError> {
+pub async fn watch(session: &zenoh::Session, view: SharedView, shard: &str) -> Result<Watch, WatchError> {
     let v = view.clone();
     let status = session
         .declare_subscriber(ALL_STATUS)
         .callback(move |sample| {
-            let mut view = v.lock().expect("view lock");
-            match RobotStatus::from_bytes(&sample.payload().to_bytes()) {
+            // Parsed before the view is locked: nothing a peer sends runs under the lock.
+            let status = RobotStatus::from_bytes(&sample.payload().to_bytes());
+            let mut view = lock(&v);
+            match status {
                 // Only a robot's own key may carry its status.
                 Ok(s) if sample.key_expr().as_str() == s.robot.status_key() => view.status(s, Instant::now()),
                 Ok(s) => {
@@ -69,8 +70,9 @@ pub async fn watch(session: &zenoh::Session, view: Arc<Mutex<FleetView>>, shard:
     let episodes = session
         .declare_subscriber(LEARNER_EPISODE)
         .callback(move |sample| {
-            let mut view = v.lock().expect("view lock");
-            match EpisodeReport::from_bytes(&sample.payload().to_bytes()) {
+            let report = EpisodeReport::from_bytes(&sample.payload().to_bytes());
+            let mut view = lock(&v);
+            match report {
                 Ok(r) => view.episode(r),
                 Err(e) => {
                     warn!(error = %e, "refused a message on the learner's episode key");
@@ -88,11 +90,11 @@ pub async fn watch(session: &zenoh::Session, view: Arc<Mutex<FleetView>>, shard:
         .callback(move |sample| {
             let declared = sample.kind() == SampleKind::Put;
             debug!(key = %sample.key_expr(), declared, "liveliness");
-            v.lock().expect("view lock").alive(sample.key_expr().as_str(), declared);
+            lock(&v).alive(sample.key_expr().as_str(), declared);
         })
         .await
         .map_err(failed(ALL_ALIVE))?;
-    let frames_on = view.lock().expect("view lock").frames_enabled();
+    let frames_on = lock(&view).frames_enabled();
     let steps = if frames_on {
         let v = view.clone();
         Some(
@@ -102,7 +104,7 @@ pub async fn watch(session: &zenoh::Session, view: Arc<Mutex<FleetView>>, shard:
                     if let Ok(step) = StepMessage::from_bytes(&sample.payload().to_bytes()) {
                         if sample.key_expr().as_str() == step.robot.step_key() {
                             let frame = LatestFrame::from_step(&step);
-                            v.lock().expect("view lock").frame(step.robot, frame);
+                            lock(&v).frame(step.robot, frame);
                         }
                     }
                 })
@@ -116,8 +118,9 @@ pub async fn watch(session: &zenoh::Session, view: Arc<Mutex<FleetView>>, shard:
     Ok(Watch { _status: status, _episodes: episodes, _alive: alive, _steps: steps, stats })
 }
 
-async fn poll_stats(session: zenoh::Session, view: Arc<Mutex<FleetView>>, key: String) {
+async fn poll_stats(session: zenoh::Session, view: SharedView, key: String) {
     let mut tick = tokio::time::interval(STATS_EVERY);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
         tick.tick().await;
         let replies = match session.get(&key).timeout(STATS_EVERY * 2).await {
@@ -130,10 +133,10 @@ async fn poll_stats(session: zenoh::Session, view: Arc<Mutex<FleetView>>, key: S
         while let Ok(reply) = replies.recv_async().await {
             if let Ok(sample) = reply.result() {
                 match ReplayStats::from_bytes(&sample.payload().to_bytes()) {
-                    Ok(stats) => view.lock().expect("view lock").replay(stats),
+                    Ok(stats) => lock(&view).replay(stats),
                     Err(e) => {
                         warn!(error = %e, "refused a stats reply");
-                        view.lock().expect("view lock").refused();
+                        lock(&view).refused();
                     }
                 }
             }

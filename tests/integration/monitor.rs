@@ -140,10 +140,15 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     stopped.terminate(Duration::from_secs(60));
     let exited = Instant::now();
     summaries.insert("reception", actor_summary(stopped).unwrap());
-    let after = browser.wait_for("reception down", Duration::from_secs(5), ROWS, |v| {
+    // The token goes with the process; the stale status (4 s) is the fallback.
+    let after = browser.wait_for("reception down", Duration::from_secs(15), ROWS, |v| {
         rows(v).get(&robot("reception")).is_some_and(|(up, _)| !*up)
     });
-    println!("{:.1} s after reception's actor exited: {after}", exited.elapsed().as_secs_f64());
+    let seen = exited.elapsed().as_secs_f64();
+    println!(
+        "{seen:.1} s after reception's actor exited ({}): {after}",
+        if seen < 4.0 { "its token went" } else { "its status went stale" }
+    );
     assert!(rows(&after)[&robot("cafeteria")].0, "cafeteria went down with reception");
 
     // /metrics, once every robot has stopped: the fleet's own counts.
@@ -152,7 +157,7 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     summaries.insert("cafeteria", actor_summary(cafeteria).unwrap());
     let session = client(&configs(), &cmd.endpoint).unwrap();
     let stats = replay_stats(&session, "main").unwrap();
-    // The monitor asks for stats every second: two seconds on, it has these.
+    // The monitor asks for stats every second: three seconds on, it has these.
     std::thread::sleep(Duration::from_secs(3));
     let text = get(&format!("{url}metrics")).unwrap().text();
     let scrape = prometheus_parse::Scrape::parse(text.lines().map(|l| Ok(l.to_string()))).unwrap();

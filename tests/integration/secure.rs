@@ -169,6 +169,7 @@ fn the_monitor_role_reads_status_and_cannot_put_anything() {
     let replay = router.login("replay.json5", "replay");
     let cafeteria = router.login("actor.json5", "actor-cafeteria-pepper-1");
     let reception = router.login("actor.json5", "actor-reception-pepper-1");
+    let learner = router.login("learner.json5", "learner");
     let (statuses, _s1) = counter(&watcher, ALL_STATUS);
     let (reports, _s2) = counter(&watcher, LEARNER_EPISODE);
     let (steps, _s3) = counter(&replay, ALL_STEPS);
@@ -184,11 +185,18 @@ fn the_monitor_role_reads_status_and_cannot_put_anything() {
     put(&monitor, &robot("cafeteria").ack_key(), 4);
     put(&monitor, &robot("reception").status_key(), 4);
     put(&monitor, LEARNER_EPISODE, 4);
+    // The controls, after the monitor's puts: each key's own sender gets one
+    // through, so a zero above is the router's refusal, not a subscription
+    // that had not reached it yet.
+    put(&reception, &robot("reception").step_key(), 1);
+    put(&learner, QNET, 1);
+    put(&replay, &robot("cafeteria").ack_key(), 1);
+    put(&learner, LEARNER_EPISODE, 1);
     std::thread::sleep(Duration::from_secs(2));
     let got = [&statuses, &steps, &weights, &acks, &reports].map(|n| n.load(Ordering::SeqCst));
     println!("status {}, steps {}, weights {}, acks {}, reports {}", got[0], got[1], got[2], got[3], got[4]);
     assert_eq!(got[0], 3, "the monitor reads the robots' status, and only the robot's own got through");
-    assert_eq!(&got[1..], &[0, 0, 0, 0], "the monitor's credentials put a step, weights, an ack or a report");
+    assert_eq!(&got[1..], &[1, 1, 1, 1], "the monitor's credentials put a step, weights, an ack or a report");
 }
 
 /// A session at `endpoint` with `config` (a file of the secure profile), logged in as `user`.

@@ -58,15 +58,43 @@ pub fn request(method: &str, url: &str, body: Option<&Value>) -> std::io::Result
 /// Whether `raw` holds a whole response: its headers and the body they announce.
 fn complete(raw: &[u8]) -> bool {
     let Some(end) = raw.windows(4).position(|w| w == b"\r\n\r\n") else { return false };
-    let head = String::from_utf8_lossy(&raw[..end]).to_ascii_lowercase();
+    let head = std::str::from_utf8(&raw[..end]).unwrap_or("");
     let body = &raw[end + 4..];
-    if let Some(len) = head.lines().find_map(|l| l.strip_prefix("content-length:")) {
+    if let Some(len) = header(head, "content-length") {
         return len.trim().parse::<usize>().is_ok_and(|n| body.len() >= n);
     }
-    if head.contains("transfer-encoding: chunked") {
-        return body.ends_with(b"0\r\n\r\n");
+    if is_chunked(head) {
+        return dechunk(body).is_some();
     }
     false
+}
+
+/// The value of header `name` (any case) in a response head.
+fn header<'a>(head: &'a str, name: &str) -> Option<&'a str> {
+    head.lines().skip(1).find_map(|l| {
+        let (k, v) = l.split_once(':')?;
+        k.trim().eq_ignore_ascii_case(name).then_some(v.trim())
+    })
+}
+
+fn is_chunked(head: &str) -> bool {
+    header(head, "transfer-encoding").is_some_and(|v| v.to_ascii_lowercase().contains("chunked"))
+}
+
+/// A chunked body's data, or None while its last (empty) chunk has not come.
+fn dechunk(mut rest: &[u8]) -> Option<Vec<u8>> {
+    let mut out = Vec::new();
+    loop {
+        let line_end = rest.windows(2).position(|w| w == b"\r\n")?;
+        let size = std::str::from_utf8(&rest[..line_end]).ok()?.split(';').next()?.trim();
+        let size = usize::from_str_radix(size, 16).ok()?;
+        rest = &rest[line_end + 2..];
+        if size == 0 {
+            return Some(out);
+        }
+        out.extend_from_slice(rest.get(..size)?);
+        rest = rest.get(size + 2..)?;
+    }
 }
 
 pub fn get(url: &str) -> std::io::Result<Response> {
@@ -77,28 +105,8 @@ fn parse_response(raw: &[u8]) -> Option<Response> {
     let end = raw.windows(4).position(|w| w == b"\r\n\r\n")?;
     let head = std::str::from_utf8(&raw[..end]).ok()?;
     let status = head.split_whitespace().nth(1)?.parse().ok()?;
-    let mut body = raw[end + 4..].to_vec();
-    let chunked = head.lines().any(|l| {
-        let l = l.to_ascii_lowercase();
-        l.starts_with("transfer-encoding:") && l.contains("chunked")
-    });
-    if chunked {
-        let mut out = Vec::new();
-        let mut rest = &body[..];
-        loop {
-            let line_end = rest.windows(2).position(|w| w == b"\r\n")?;
-            let size =
-                usize::from_str_radix(std::str::from_utf8(&rest[..line_end]).ok()?.split(';').next()?.trim(), 16)
-                    .ok()?;
-            rest = &rest[line_end + 2..];
-            if size == 0 {
-                break;
-            }
-            out.extend_from_slice(rest.get(..size)?);
-            rest = rest.get(size + 2..)?;
-        }
-        body = out;
-    }
+    let body = &raw[end + 4..];
+    let body = if is_chunked(head) { dechunk(body)? } else { body.to_vec() };
     Some(Response { status, body })
 }
 
@@ -126,7 +134,7 @@ impl Browser {
         std::fs::create_dir_all(logs).unwrap();
         let port = hri_broker::processes::free_port();
         let log = std::fs::File::create(logs.join("chromedriver.log")).unwrap();
-        let driver = Command::new(CHROMEDRIVER)
+        let mut driver = Command::new(CHROMEDRIVER)
             .arg(format!("--port={port}"))
             .stdout(Stdio::null())
             .stderr(log)
@@ -166,8 +174,11 @@ impl Browser {
             }
             std::thread::sleep(Duration::from_millis(500));
         }
-        let reply: Value =
-            serde_json::from_slice(&reply.expect("chromedriver starts a headless chromium").body).unwrap();
+        let Some(reply) = reply else {
+            let _ = driver.kill();
+            panic!("chromedriver did not start a headless chromium: see {}", logs.join("chromedriver.log").display());
+        };
+        let reply: Value = serde_json::from_slice(&reply.body).unwrap();
         let session = reply["value"]["sessionId"].as_str().expect("a session id").to_string();
         Browser { driver, base, session, _profile: profile }
     }
@@ -236,5 +247,8 @@ mod tests {
         assert!(complete(b"HTTP/1.1 200 OK\r\nContent-Length: 2\r\n\r\nok"));
         assert!(!complete(b"HTTP/1.1 200 OK\r\nContent-Length: 3\r\n\r\nok"));
         assert!(!complete(b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n2\r\nok\r\n"));
+        // A chunk whose data ends in "0\r\n" is not the end.
+        assert!(!complete(b"HTTP/1.1 200 OK\r\ntransfer-encoding: Chunked\r\n\r\n3\r\nx0\r\n\r\n"));
+        assert!(complete(b"HTTP/1.1 200 OK\r\ntransfer-encoding: Chunked\r\n\r\n3\r\nx0\r\n\r\n0\r\n\r\n"));
     }
 }

@@ -11,7 +11,6 @@ use super::uplink::run_uplink;
 use crate::env::Environment;
 use crate::policy::{Choice, Policy, QnetPolicy, RandomPolicy};
 use crate::record::{run_policy, RecordError};
-use hri_common::fleet::keys::alive_key;
 use hri_common::fleet::{ActorSummary, ChoiceInfo, RobotId, StepMessage};
 use hri_common::model::ModelError;
 use hri_common::State;
@@ -149,11 +148,7 @@ async fn act(
         let o = outbox.lock().expect("outbox lock");
         info!(outbox = o.id(), pending = o.depth(), next_seq = o.next_seq(), "outbox open");
     }
-    let _alive = session
-        .liveliness()
-        .declare_token(alive_key("actor", &format!("{}-{}", robot.site, robot.robot)))
-        .await
-        .map_err(|e| e.to_string())?;
+    let _alive = session.liveliness().declare_token(robot.alive_key()).await.map_err(|e| e.to_string())?;
     let (weights_tx, weights_rx) = std::sync::mpsc::channel();
     let frame_size = env.frame_size();
     // Messages refused by the follower and the uplink, for the summary.

@@ -72,14 +72,14 @@ pub async fn run_status(
             r = stop.changed() => r.is_err() || *stop.borrow(),
         };
         let depth = outbox.lock().expect("outbox lock").depth() as u64;
-        let now = {
+        let current = {
             let board = board.lock().expect("status lock");
             let seconds = last_at.elapsed().as_secs_f32().max(1e-3);
             let rate = (board.steps - last_steps) as f32 / seconds;
             (last_at, last_steps) = (Instant::now(), board.steps);
             status(&robot, &board, depth, rate)
         };
-        if let Err(e) = publisher.put(now.to_bytes()).await {
+        if let Err(e) = publisher.put(current.to_bytes()).await {
             debug!(error = %e, "status not put");
         }
         if stopping {

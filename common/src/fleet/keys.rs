@@ -81,6 +81,11 @@ impl RobotId {
         format!("{ROOT}/site/{}/robot/{}/status", self.site, self.robot)
     }
 
+    /// The liveliness token of this robot's actor.
+    pub fn alive_key(&self) -> String {
+        alive_key("actor", &format!("{}-{}", self.site, self.robot))
+    }
+
     /// The robot driver's queryable: the actor asks it to act (or only to
     /// look) and it answers with the step's frames (docs/robot-protocol.md).
     pub fn io_act_key(&self) -> String {

@@ -57,7 +57,9 @@ impl RobotStatus {
         if s.window as usize > STATUS_WINDOW {
             return invalid(format!("a window of {} steps, over {STATUS_WINDOW}", s.window));
         }
-        if s.actions.iter().sum::<u32>() != s.window || s.events.iter().any(|&e| e > s.window) {
+        // Summed as u64: four u32 counts from a peer cannot overflow it.
+        let actions: u64 = s.actions.iter().map(|&n| n as u64).sum();
+        if actions != s.window as u64 || s.events.iter().any(|&e| e > s.window) {
             return invalid(format!("counts {:?} / {:?} do not fit a window of {}", s.actions, s.events, s.window));
         }
         if !(s.steps_per_second.is_finite() && s.steps_per_second >= 0.0) {
@@ -130,6 +132,8 @@ mod tests {
         for bad in [
             status(10, [1, 2, 3, 3], [0, 0, 0]),
             status(10, [1, 2, 3, 4], [11, 0, 0]),
+            // Counts that would wrap a u32 sum to the window.
+            status(10, [u32::MAX, 11, 0, 0], [0, 0, 0]),
             status(STATUS_WINDOW as u32 + 1, [STATUS_WINDOW as u32 + 1, 0, 0, 0], [0; 3]),
             RobotStatus { epsilon: 1.5, ..s.clone() },
             RobotStatus { steps_per_second: f32::NAN, ..s.clone() },

@@ -33,7 +33,7 @@ function levels(values, names) {
 
 function state(up) { return el("span", { className: up ? "up" : "down" }, up ? "up" : "down"); }
 
-function drawRobots(robots) {
+function drawRobots(robots, staleAfter) {
   const body = document.querySelector("#robots tbody");
   body.replaceChildren(...robots.map(r => el("tr",
     { "data-robot": `${r.site}/${r.robot}`, "data-up": String(r.up), "data-version": String(r.version) },
@@ -49,7 +49,7 @@ function drawRobots(robots) {
   )));
   const windows = [...new Set(robots.map(r => r.window))];
   document.getElementById("window-note").textContent = robots.length
-    ? `Shares over each robot's last ${windows.join(" / ")} steps. A robot is down when its liveliness token is gone or its status is over 4 s old.`
+    ? `Shares over each robot's last ${windows.join(" / ")} steps. A robot is down when its liveliness token is gone or its status is over ${staleAfter} s old.`
     : "No robot seen yet.";
 }
 
@@ -93,7 +93,7 @@ function drawLearner(learner) {
   const eps = learner.episodes;
   const last = eps[eps.length - 1];
   document.getElementById("learner-summary").textContent = last
-    ? `${eps.length} learning phases seen; newest weights v${last.version} after ${last.transitions} transitions` +
+    ? `${learner.episodes_seen} learning phases seen; newest weights v${last.version} after ${last.transitions} transitions` +
       ` (${last.seconds.toFixed(1)} s, ${last.replay_steps} steps in the replay service)`
     : "no learning phase reported yet";
   const of = f => eps.map(e => [e.version, f(e)]);
@@ -136,7 +136,7 @@ function drawFrames(snapshot) {
 }
 
 function draw(snapshot) {
-  drawRobots(snapshot.robots);
+  drawRobots(snapshot.robots, snapshot.stale_after_s);
   drawLearner(snapshot.learner);
   drawReplay(snapshot.replay);
   drawFrames(snapshot);
