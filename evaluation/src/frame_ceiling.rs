@@ -10,8 +10,16 @@
 //! The oracle is the upper bound of any predictor; the frame ceiling is what
 //! the frames let a Pnet reach, and the figure a trained Pnet is read against.
 //! It measures the world: it is not tuned, and nothing else trains with it.
+//!
+//! With [`TrainingSource::ReportData`] the same net, optimiser and scoring
+//! train instead on a fixed set, the report's own training data (the steps
+//! the `paper` profile's Pnet learns from), one epoch a round. That is not a
+//! ceiling but the side run of issue 26: it tells whether the gap between
+//! the paper-schedule Pnet and the frame ceiling is the optimiser and its
+//! schedule (Adam on the same data closes it) or the amount of data (it
+//! does not). A report refuses it as a frame ceiling.
 
-use crate::data::{preset_scenes, scene_seed, Purpose};
+use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
 use crate::test_set::{score_predictions, PnetAccuracy};
 use hri_actor::oracle::ceilings::{label_and_action_by_place, Predictability};
@@ -20,7 +28,7 @@ use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
 use hri_actor::record::collect;
 use hri_actor::sim::SimEnvironment;
-use hri_common::{Action, Events, Step, NUM_EVENTS};
+use hri_common::{Action, Events, State, Step, NUM_EVENTS};
 use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
@@ -31,12 +39,29 @@ use std::sync::Arc;
 use std::time::Instant;
 use tracing::info;
 
+/// What Pnet trains on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrainingSource {
+    /// Fresh random-policy steps each round, never seen again: the frame ceiling.
+    #[default]
+    Fresh,
+    /// The report's training data (`data::simulate_each`, `Purpose::Train`,
+    /// the report's data seed), this many steps per preset, one shuffled
+    /// epoch a round: Pnet on the paper-schedule Pnet's own data.
+    ReportData { steps_per_scene: usize },
+}
+
 /// How the ceiling is measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CeilingSettings {
     pub frame_size: usize,
     pub minibatch: usize,
     pub adam: AdamConfig,
+    /// Fresh steps (the ceiling) or the report's fixed training data (a side run).
+    /// A ceiling written before this field was fresh.
+    #[serde(default)]
+    pub source: TrainingSource,
     /// Fresh random-policy steps per round, split evenly over the presets.
     pub round_steps: usize,
     /// Validation steps per preset (held out, recorded once).
@@ -62,6 +87,7 @@ impl Default for CeilingSettings {
             frame_size: 198,
             minibatch: 64,
             adam: AdamConfig::default(),
+            source: TrainingSource::Fresh,
             round_steps: 1500,
             validation_steps: 200,
             test_steps: 560,
@@ -161,6 +187,50 @@ fn transitions(steps: Vec<Step>) -> Vec<Transition> {
         .collect()
 }
 
+/// One step of the fixed training set, kept without its depth frames: Pnet
+/// reads only the gray ones (eq. 8's input; tested below), and the report's
+/// 13,938 training steps at 198x198 take 4.4 GB so instead of 8.7.
+struct GrayStep {
+    gray: Vec<u8>,
+    action: Action,
+    events: Events,
+    episode: u32,
+}
+
+/// The report's training data, gray frames only.
+fn report_data(settings: &CeilingSettings, steps_per_scene: usize) -> Result<Vec<GrayStep>> {
+    let mut out = Vec::new();
+    simulate_each(settings.frame_size, steps_per_scene, settings.data_seed, Purpose::Train, |scene| {
+        out.extend(scene.steps.into_iter().map(|s| GrayStep {
+            gray: s.state.gray,
+            action: s.action,
+            events: s.events,
+            episode: s.episode,
+        }));
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Transitions for one minibatch of the fixed set, with blank depth frames.
+fn gray_transitions(frame_size: usize, steps: &[&GrayStep]) -> Vec<Transition> {
+    steps
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let state = State { gray: s.gray.clone(), ..State::blank(frame_size) };
+            Transition {
+                key: StepKey { stream: 0, episode: s.episode, index: i as u32 },
+                state: Arc::new(state),
+                action: s.action,
+                events: s.events,
+                terminal: true,
+                next_state: None,
+            }
+        })
+        .collect()
+}
+
 /// The accuracy of `backend`'s Pnet on `data` (rounded at 0.5, as Table 1),
 /// with the majority guess beside it: `test_set::score_predictions`, the
 /// report's own scoring.
@@ -194,6 +264,13 @@ pub fn measure(
     let test_steps = record(settings, |k| scene_seed(settings.data_seed, Purpose::Test, k), settings.test_steps)?;
     let labels: Vec<Option<Action>> = test_steps.iter().map(|s| s.label).collect();
     let test = transitions(test_steps);
+    let fixed = match settings.source {
+        TrainingSource::Fresh => None,
+        TrainingSource::ReportData { steps_per_scene } => {
+            info!(steps_per_scene, data_seed = settings.data_seed, "recording the report's training data");
+            Some(report_data(settings, steps_per_scene)?)
+        }
+    };
     let mut net = AnyBackend::new(backend, settings.frame_size, settings.seed)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed);
     let (mut curve, mut best, mut best_round, mut since_best) = (Vec::new(), None, 0, 0);
@@ -208,17 +285,30 @@ pub fn measure(
             break format!("the time limit ({} min)", settings.max_minutes.unwrap_or(0.0));
         }
         let round_started = Instant::now();
-        let per_scene = settings.round_steps.div_ceil(scenes);
-        let mut fresh = transitions(record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?);
-        fresh.shuffle(&mut rng);
         let (mut loss, mut batches) = (0.0, 0);
-        for chunk in fresh.chunks(settings.minibatch) {
-            let refs: Vec<&Transition> = chunk.iter().collect();
-            loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
-            batches += 1;
+        if let Some(fixed) = &fixed {
+            // One epoch of the fixed set, in a new order each round.
+            let mut order: Vec<&GrayStep> = fixed.iter().collect();
+            order.shuffle(&mut rng);
+            for chunk in order.chunks(settings.minibatch) {
+                let batch = gray_transitions(settings.frame_size, chunk);
+                let refs: Vec<&Transition> = batch.iter().collect();
+                loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
+                batches += 1;
+            }
+            steps_seen += fixed.len();
+        } else {
+            let per_scene = settings.round_steps.div_ceil(scenes);
+            let mut fresh =
+                transitions(record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?);
+            fresh.shuffle(&mut rng);
+            for chunk in fresh.chunks(settings.minibatch) {
+                let refs: Vec<&Transition> = chunk.iter().collect();
+                loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
+                batches += 1;
+            }
+            steps_seen += fresh.len();
         }
-        steps_seen += fresh.len();
-        drop(fresh);
         let validation_acc = EventAccuracy::from(&score(&net, &validation, settings.minibatch)?);
         let r = Round {
             round,
@@ -239,6 +329,7 @@ pub fn measure(
             break format!("validation did not improve for {} rounds", settings.patience);
         }
     };
+    drop(fixed);
     if let Some(state) = &best {
         net.import_state(state, "the best round's weights")?;
     }
@@ -298,13 +389,25 @@ impl FrameCeiling {
         let paper = [0.889, 0.979, 0.923, 0.919];
         let row = |a: &EventAccuracy| [a.all, a.events[0], a.events[1], a.events[2]];
         let (ceiling, majority, oracle) = (row(&self.test), row(&self.majority), row(&self.oracle));
+        let seen = self.curve.last().map_or(0, |r| r.steps_seen);
+        let (what, trained_on) = match self.settings.source {
+            TrainingSource::Fresh => ("frame ceiling", format!("{seen} fresh random-policy steps")),
+            TrainingSource::ReportData { steps_per_scene } => (
+                "Pnet alone on the report's training data",
+                format!(
+                    "the report's training data ({steps_per_scene} steps per preset, data seed {}), {} epochs ({seen} steps seen)",
+                    self.settings.data_seed,
+                    self.curve.len()
+                ),
+            ),
+        };
         let mut out = vec![
             format!(
-                "frame ceiling: Pnet (the paper's architecture, {}x{}) trained with Adam (lr {}) on {} fresh random-policy steps; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
+                "{what}: Pnet (the paper's architecture, {}x{}) trained with Adam (lr {}, minibatch {}) on {trained_on}; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
                 self.settings.frame_size,
                 self.settings.frame_size,
                 self.settings.adam.lr,
-                self.curve.last().map_or(0, |r| r.steps_seen),
+                self.settings.minibatch,
                 self.best_round,
                 self.curve.len(),
                 self.stopped,
@@ -314,9 +417,10 @@ impl FrameCeiling {
             "| | all three | handshake | eye contact | smile |".into(),
             "| --- | --- | --- | --- | --- |".into(),
         ];
+        let trained_row = format!("{what} (test set)");
         let rows = [
             Some(("the paper's Pnet (Table 1)", paper)),
-            Some(("frame ceiling (test set)", ceiling)),
+            Some((trained_row.as_str(), ceiling)),
             self.label_and_action.as_ref().map(|l| ("knowing only the label and the action, per place", row(l))),
             Some(("majority guess (test set)", majority)),
             Some(("hidden oracle (best possible)", oracle)),
@@ -336,11 +440,12 @@ impl FrameCeiling {
                 })
                 .collect();
             if !cells.is_empty() {
-                out.push(format!(
-                    "frame ceiling {name}, all three (handshake / eye contact / smile): {}",
-                    cells.join("; ")
-                ));
+                out.push(format!("{what} {name}, all three (handshake / eye contact / smile): {}", cells.join("; ")));
             }
+        }
+        if self.settings.source != TrainingSource::Fresh {
+            // The targets are the world's (a frame ceiling's), not a side run's.
+            return out;
         }
         let met = |i: usize| ceiling[i] >= paper[i];
         out.push(format!(
@@ -371,6 +476,12 @@ pub fn load_for(path: &std::path::Path, frame_size: usize, data_seed: u64, test_
     let c: FrameCeiling = serde_json::from_slice(&text)
         .map_err(|e| EvalError::Config(format!("{}: not a frame ceiling ({e})", path.display())))?;
     let (s, want) = (&c.settings, (frame_size, data_seed, test_steps));
+    if let TrainingSource::ReportData { .. } = s.source {
+        return Err(EvalError::Config(format!(
+            "{}: Pnet trained on the report's own training data, a side run, not a frame ceiling (that trains on fresh steps)",
+            path.display()
+        )));
+    }
     if (s.frame_size, s.data_seed, s.test_steps) != want {
         return Err(EvalError::Config(format!(
             "{}: measured at {}x{} on data seed {} with {} test steps per scene; this report's test set is {}x{}, data seed {}, {} steps",
@@ -454,6 +565,53 @@ mod tests {
         assert!(e.contains("198x198") && e.contains("100x100"), "{e}");
         std::fs::write(&path, b"{}").unwrap();
         assert!(load_for(&path, 198, 1, 560).unwrap_err().to_string().contains("not a frame ceiling"));
+    }
+
+    /// The fixed set keeps no depth frames: Pnet's prediction must not read them.
+    #[test]
+    fn pnet_reads_only_the_gray_frames() {
+        let steps = record(&CeilingSettings { frame_size: 100, ..CeilingSettings::default() }, |_| 5, 4).unwrap();
+        let full = transitions(steps.clone());
+        let gray: Vec<GrayStep> = steps
+            .into_iter()
+            .map(|s| GrayStep { gray: s.state.gray, action: s.action, events: s.events, episode: s.episode })
+            .collect();
+        let blanked = gray_transitions(100, &gray.iter().collect::<Vec<_>>());
+        assert!(full.iter().zip(&blanked).any(|(a, b)| a.state.depth != b.state.depth), "the depth frames differ");
+        let net = AnyBackend::new(&BackendChoice::default(), 100, 3).unwrap();
+        let predict = |t: &[Transition]| net.pnet_predict(&net.upload(&t.iter().collect::<Vec<_>>()).unwrap()).unwrap();
+        assert_eq!(predict(&full), predict(&blanked));
+    }
+
+    /// On the report's data, each round is one epoch of the same steps, and
+    /// a report refuses the result as a frame ceiling.
+    #[test]
+    fn a_side_run_on_the_report_data_trains_epochs_and_is_no_ceiling() {
+        let settings = CeilingSettings {
+            frame_size: 100,
+            source: TrainingSource::ReportData { steps_per_scene: 20 },
+            minibatch: 16,
+            validation_steps: 8,
+            test_steps: 8,
+            patience: 5,
+            max_rounds: 2,
+            oracle_forks: 2,
+            ..CeilingSettings::default()
+        };
+        let c = measure(&settings, &BackendChoice::default(), |_| {}).unwrap();
+        assert_eq!(c.curve.iter().map(|r| r.steps_seen).collect::<Vec<_>>(), vec![60, 120]);
+        let lines = c.table_lines();
+        assert!(
+            lines[0].starts_with("Pnet alone on the report's training data") && lines[0].contains("2 epochs"),
+            "{}",
+            lines[0]
+        );
+        assert!(!lines.iter().any(|l| l.starts_with("targets:")));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("side.json");
+        std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
+        let e = load_for(&path, 100, 1, 8).unwrap_err().to_string();
+        assert!(e.contains("not a frame ceiling"), "{e}");
     }
 
     /// A small ceiling really trains and scores (the smallest frames the

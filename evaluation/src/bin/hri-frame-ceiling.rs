@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings};
+use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings, TrainingSource};
 use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,6 +41,11 @@ struct Cli {
     /// Start no round after this many minutes.
     #[arg(long)]
     max_minutes: Option<f64>,
+    /// Train instead on the report's own training data, this many steps per
+    /// preset (the `paper` profile: 4646), one epoch a round: Pnet on the
+    /// paper-schedule Pnet's data with Adam, a side run and not a ceiling.
+    #[arg(long, value_name = "STEPS_PER_PRESET")]
+    report_data: Option<usize>,
     /// Tensor library: candle or tch (a build with `--features tch`).
     #[arg(long, default_value = "candle")]
     backend: String,
@@ -66,6 +71,9 @@ fn run(cli: Cli) -> Result<()> {
     if cli.minibatch == 0 || cli.round_steps < cli.minibatch || cli.patience == 0 {
         anyhow::bail!("--minibatch and --patience must be at least 1 and --round-steps at least one minibatch");
     }
+    if cli.report_data == Some(0) {
+        anyhow::bail!("--report-data needs at least one step per preset");
+    }
     let mut settings = CeilingSettings {
         frame_size: cli.frame_size,
         minibatch: cli.minibatch,
@@ -75,6 +83,9 @@ fn run(cli: Cli) -> Result<()> {
         patience: cli.patience,
         max_rounds: cli.max_rounds,
         max_minutes: cli.max_minutes,
+        source: cli
+            .report_data
+            .map_or(TrainingSource::Fresh, |steps_per_scene| TrainingSource::ReportData { steps_per_scene }),
         ..CeilingSettings::default()
     };
     settings.adam.lr = cli.lr;
