@@ -472,16 +472,51 @@ fn yes(b: bool) -> &'static str {
 /// measured on another test set than a report's (frame size, data seed,
 /// steps per scene): its figures would stand beside the wrong Pnet.
 pub fn load_for(path: &std::path::Path, frame_size: usize, data_seed: u64, test_steps: usize) -> Result<FrameCeiling> {
-    let text = std::fs::read(path).map_err(|e| EvalError::Config(format!("{}: {e}", path.display())))?;
-    let c: FrameCeiling = serde_json::from_slice(&text)
-        .map_err(|e| EvalError::Config(format!("{}: not a frame ceiling ({e})", path.display())))?;
-    let (s, want) = (&c.settings, (frame_size, data_seed, test_steps));
-    if let TrainingSource::ReportData { .. } = s.source {
+    let c = read_for_test_set(path, frame_size, data_seed, test_steps)?;
+    if let TrainingSource::ReportData { .. } = c.settings.source {
         return Err(EvalError::Config(format!(
             "{}: Pnet trained on the report's own training data, a side run, not a frame ceiling (that trains on fresh steps)",
             path.display()
         )));
     }
+    Ok(c)
+}
+
+/// Reads a side run written by `hri-frame-ceiling --report-data N --json`
+/// for a report whose training data has `train_steps` steps per preset:
+/// refused when it is a frame ceiling, or trained on other data or scored on
+/// another test set than the report's.
+pub fn load_side_run(
+    path: &std::path::Path,
+    frame_size: usize,
+    data_seed: u64,
+    test_steps: usize,
+    train_steps: usize,
+) -> Result<FrameCeiling> {
+    let c = read_for_test_set(path, frame_size, data_seed, test_steps)?;
+    match c.settings.source {
+        TrainingSource::ReportData { steps_per_scene } if steps_per_scene == train_steps => Ok(c),
+        TrainingSource::ReportData { steps_per_scene } => Err(EvalError::Config(format!(
+            "{}: trained on {steps_per_scene} training steps per preset; this report's training data has {train_steps}",
+            path.display()
+        ))),
+        TrainingSource::Fresh => Err(EvalError::Config(format!(
+            "{}: a frame ceiling (fresh steps), not a side run on the report's training data (--report-data)",
+            path.display()
+        ))),
+    }
+}
+
+fn read_for_test_set(
+    path: &std::path::Path,
+    frame_size: usize,
+    data_seed: u64,
+    test_steps: usize,
+) -> Result<FrameCeiling> {
+    let text = std::fs::read(path).map_err(|e| EvalError::Config(format!("{}: {e}", path.display())))?;
+    let c: FrameCeiling = serde_json::from_slice(&text)
+        .map_err(|e| EvalError::Config(format!("{}: not a frame ceiling ({e})", path.display())))?;
+    let (s, want) = (&c.settings, (frame_size, data_seed, test_steps));
     if (s.frame_size, s.data_seed, s.test_steps) != want {
         return Err(EvalError::Config(format!(
             "{}: measured at {}x{} on data seed {} with {} test steps per scene; this report's test set is {}x{}, data seed {}, {} steps",
@@ -612,6 +647,19 @@ mod tests {
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         let e = load_for(&path, 100, 1, 8).unwrap_err().to_string();
         assert!(e.contains("not a frame ceiling"), "{e}");
+        // As a side run it loads for a report of the same training data, and only for one.
+        assert_eq!(load_side_run(&path, 100, 1, 8, 20).unwrap(), c);
+        let e = load_side_run(&path, 100, 1, 8, 4646).unwrap_err().to_string();
+        assert!(e.contains("20 training steps per preset") && e.contains("4646"), "{e}");
+        assert!(load_side_run(&path, 100, 2, 8, 20).unwrap_err().to_string().contains("data seed 2"));
+        let committed =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report/frame-ceiling.json");
+        let e = load_side_run(&committed, 198, 1, 560, 4646).unwrap_err().to_string();
+        assert!(e.contains("a frame ceiling"), "{e}");
+        // The committed side run is the paper profile's.
+        let side =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report/pnet-adam/side-run.json");
+        assert!(load_side_run(&side, 198, 1, 560, 4646).is_ok());
     }
 
     /// A small ceiling really trains and scores (the smallest frames the

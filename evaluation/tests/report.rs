@@ -426,6 +426,19 @@ fn bad_input_gets_a_clear_error() {
         assert!(stderr.contains(error), "--models {models}: {stderr}");
     }
 
+    // A frame ceiling and a side run are read before any work, and each is refused as the other.
+    let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report");
+    for (flag, file, error) in [
+        ("--frame-ceiling", "pnet-adam/side-run.json", "a side run, not a frame ceiling"),
+        ("--pnet-side-run", "frame-ceiling.json", "a frame ceiling (fresh steps), not a side run"),
+    ] {
+        let path = docs.join(file);
+        let out = report(&["--profile", "paper", "--out", "/nonexistent/x", flag, path.to_str().unwrap()]);
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(error), "{flag} {file}: {stderr}");
+    }
+
     // A test set without evaluator labels cannot score decisions.
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("unlabelled");

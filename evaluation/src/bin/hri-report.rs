@@ -49,6 +49,10 @@ struct Cli {
     /// `hri-frame-ceiling --json`), printed beside Pnet in Table 1.
     #[arg(long)]
     frame_ceiling: Option<PathBuf>,
+    /// Pnet trained with Adam on this profile's own training data (the JSON
+    /// of `hri-frame-ceiling --report-data N --json`), printed under Table 1.
+    #[arg(long)]
+    pnet_side_run: Option<PathBuf>,
     /// Print the profile's settings as TOML and exit.
     #[arg(long)]
     print_profile: bool,
@@ -85,6 +89,7 @@ fn run(cli: Cli) -> Result<()> {
         models: cli.models,
         state: cli.state,
         frame_ceiling: cli.frame_ceiling,
+        pnet_side_run: cli.pnet_side_run,
     };
     let results = run_report(&run).with_context(|| format!("report into {}", cli.out.display()))?;
     println!("wrote {} ({} s)", cli.out.join("REPORT.md").display(), results.durations.total.round());

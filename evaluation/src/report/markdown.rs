@@ -413,7 +413,33 @@ fn table1(md: &mut String, r: &ReportResults) {
         );
     }
     md.push('\n');
+    if let Some(line) = side_run_line(r) {
+        let _ = writeln!(md, "{line}\n");
+    }
     pnet_spread(md, r);
+}
+
+/// The side run under Table 1: Pnet with Adam on this report's own training
+/// data, which says whether the paper schedule or the data keeps our Pnet
+/// under the frame ceiling.
+fn side_run_line(r: &ReportResults) -> Option<String> {
+    let side = r.pnet_side_run.as_ref()?;
+    let a = &side.test;
+    let seen = side.curve.get(side.best_round.saturating_sub(1)).map_or(0, |c| c.steps_seen);
+    Some(format!(
+        "Side run (`hri-frame-ceiling --report-data`, not the `paper` profile): the same architecture trained with \
+         Adam (lr {}, minibatch {}) on this report's own training data reached {:.1} all three (handshake {:.1}, eye \
+         contact {:.1}, smile {:.1}) at its best epoch, {} of {} ({} steps seen).",
+        side.settings.adam.lr,
+        side.settings.minibatch,
+        100.0 * a.all,
+        100.0 * a.events[0],
+        100.0 * a.events[1],
+        100.0 * a.events[2],
+        side.best_round,
+        side.curve.len(),
+        seen
+    ))
 }
 
 /// What Table 1's Pnet predicts, so that an accuracy equal to the majority
@@ -736,7 +762,7 @@ fn training(md: &mut String, r: &ReportResults) {
 
 #[cfg(test)]
 mod tests {
-    use super::{backend_runs, episode_times, pnet_runs};
+    use super::{backend_runs, episode_times, pnet_runs, side_run_line};
     use hri_learner::stats::EpisodeStats;
 
     #[test]
@@ -790,5 +816,17 @@ mod tests {
         ];
         assert_eq!(pnet_runs(&history), "own 1, strict's tape 2-3");
         assert_eq!(pnet_runs(&[episode(1, None, None)]), "none 1");
+    }
+
+    #[test]
+    fn a_side_run_is_printed_with_its_best_epoch() {
+        let mut r = crate::report::results::ReportResults::empty_for_tests();
+        assert_eq!(side_run_line(&r), None);
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report/pnet-adam/side-run.json");
+        r.pnet_side_run = Some(crate::frame_ceiling::load_side_run(&path, 198, 1, 560, 4646).unwrap());
+        let line = side_run_line(&r).unwrap();
+        assert!(line.contains("reached 82.6 all three (handshake 98.9, eye contact 87.8, smile 89.6)"), "{line}");
+        assert!(line.contains("best epoch, 16 of 24 (223008 steps seen)"), "{line}");
     }
 }

@@ -79,6 +79,10 @@ pub struct ReportRun {
     /// The JSON `hri-frame-ceiling --json` wrote for this profile's test set:
     /// its figures stand beside Pnet's in Table 1.
     pub frame_ceiling: Option<PathBuf>,
+    /// The JSON `hri-frame-ceiling --report-data N --json` wrote for this
+    /// profile's training and test data: Pnet with Adam on the same data,
+    /// printed under Table 1 as the side run.
+    pub pnet_side_run: Option<PathBuf>,
 }
 
 /// Counts the report's stages so that progress lines say how far it is.
@@ -110,6 +114,32 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let profile = &run.profile;
     profile.validate()?;
     let specs = select_models(&run.models)?;
+    // Read first, so that a wrong file is refused before hours of work.
+    let frame_ceiling = match &run.frame_ceiling {
+        Some(path) => Some(crate::frame_ceiling::load_for(
+            path,
+            profile.frame_size,
+            profile.data_seed,
+            profile.test_steps_per_scene,
+        )?),
+        None => None,
+    };
+    let pnet_side_run = match &run.pnet_side_run {
+        Some(path) if !run.train_data.is_empty() => {
+            return Err(EvalError::Config(format!(
+                "{}: a side run on the simulated training data cannot stand beside Pnet trained on dataset folders",
+                path.display()
+            )))
+        }
+        Some(path) => Some(crate::frame_ceiling::load_side_run(
+            path,
+            profile.frame_size,
+            profile.data_seed,
+            profile.test_steps_per_scene,
+            profile.train_steps_per_scene,
+        )?),
+        None => None,
+    };
     let span = info_span!("report", profile = %profile.name);
     let _enter = span.enter();
     std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
@@ -146,15 +176,6 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         Some(o)
     } else {
         None
-    };
-    let frame_ceiling = match &run.frame_ceiling {
-        Some(path) => Some(crate::frame_ceiling::load_for(
-            path,
-            profile.frame_size,
-            profile.data_seed,
-            profile.test_steps_per_scene,
-        )?),
-        None => None,
     };
     let data_seconds = t.elapsed().as_secs_f64();
     info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
@@ -219,6 +240,7 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         durations: Durations { data: data_seconds, training, evaluation, evaluation_measured, total: 0.0 },
         oracle,
         frame_ceiling,
+        pnet_side_run,
     };
     progress.stage("writing figures and REPORT.md");
     let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;

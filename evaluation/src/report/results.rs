@@ -202,6 +202,10 @@ pub struct ReportResults {
     /// given with `--frame-ceiling`); `None` when none was given.
     #[serde(default)]
     pub frame_ceiling: Option<crate::frame_ceiling::FrameCeiling>,
+    /// Pnet with Adam on the report's own training data (`hri-frame-ceiling
+    /// --report-data`, given with `--pnet-side-run`); `None` when none was given.
+    #[serde(default)]
+    pub pnet_side_run: Option<crate::frame_ceiling::FrameCeiling>,
 }
 
 /// Mean and (sample) standard deviation of the defined values; `None` when none is.
@@ -250,13 +254,10 @@ impl ReportResults {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use Action::*;
-
-    #[test]
-    fn a_model_left_out_of_the_run_is_named_as_the_protocol_names_it() {
-        let r = ReportResults {
+impl ReportResults {
+    /// A `quick` report of Qnet_im with nothing measured yet.
+    pub(crate) fn empty_for_tests() -> ReportResults {
+        ReportResults {
             profile: Profile::quick(),
             models: models().into_iter().filter(|m| m.name == "qnet_im").collect(),
             backend: String::new(),
@@ -267,7 +268,19 @@ mod tests {
             durations: Durations::default(),
             oracle: None,
             frame_ceiling: None,
-        };
+            pnet_side_run: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Action::*;
+
+    #[test]
+    fn a_model_left_out_of_the_run_is_named_as_the_protocol_names_it() {
+        let r = ReportResults::empty_for_tests();
         assert_eq!(r.label("qnet_im"), "Qnet_im");
         assert_eq!(r.label("qnet_d"), "Qnet_d");
         assert_eq!(r.label("no-such-model"), "no-such-model");
