@@ -22,7 +22,7 @@
 use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
 use crate::test_set::{score_predictions, PnetAccuracy};
-use hri_actor::oracle::ceilings::{label_and_action_by_place, Predictability};
+use hri_actor::oracle::ceilings::{label_and_action_by_place, LabelPredictability, Predictability};
 use hri_actor::oracle::fork_scene;
 use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
@@ -151,6 +151,51 @@ pub struct FrameCeiling {
     /// written before it was measured.
     #[serde(default)]
     pub label_and_action: Option<EventAccuracy>,
+    /// Per label of the test states, the hidden oracle and the label-and-action
+    /// predictor (one per place), beside [`FrameCeiling::by_label`]: how much of
+    /// a label's shortfall the world's uncertainty explains. Empty in files
+    /// written before it was measured.
+    #[serde(default)]
+    pub by_label_ceilings: Vec<LabelCeiling>,
+}
+
+/// The oracle's figures over the test states of one label, pooled over the places.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LabelCeiling {
+    pub what: String,
+    pub states: usize,
+    pub oracle: EventAccuracy,
+    pub label_and_action: EventAccuracy,
+}
+
+/// Pools each place's [`LabelPredictability`] by its states, label by label.
+fn pool_by_label(places: &[Vec<LabelPredictability>]) -> Vec<LabelCeiling> {
+    Action::ALL
+        .iter()
+        .filter_map(|&label| {
+            let parts: Vec<&LabelPredictability> =
+                places.iter().flat_map(|p| p.iter().filter(|l| l.label == label)).collect();
+            let states: usize = parts.iter().map(|l| l.states).sum();
+            (states > 0).then(|| {
+                let mean = |f: &dyn Fn(&LabelPredictability) -> [f64; 4]| {
+                    let mut v = [0.0; 4];
+                    for l in &parts {
+                        for (acc, x) in v.iter_mut().zip(f(l)) {
+                            *acc += l.states as f64 * x / states as f64;
+                        }
+                    }
+                    EventAccuracy { all: v[0], events: [v[1], v[2], v[3]] }
+                };
+                let row = |a: &hri_actor::oracle::ceilings::Accuracy| [a.all, a.events[0], a.events[1], a.events[2]];
+                LabelCeiling {
+                    what: label.short_name().to_string(),
+                    states,
+                    oracle: mean(&|l| row(&l.best)),
+                    label_and_action: mean(&|l| row(&l.label_and_action)),
+                }
+            })
+        })
+        .collect()
 }
 
 /// The seed of preset `k`'s training steps in `round`, or of the validation
@@ -218,7 +263,8 @@ fn gray_transitions(frame_size: usize, steps: &[&GrayStep]) -> Vec<Transition> {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let state = State { gray: s.gray.clone(), ..State::blank(frame_size) };
+            let depth = vec![255; s.gray.len()];
+            let state = State { frame_size, gray: s.gray.clone(), depth };
             Transition {
                 key: StepKey { stream: 0, episode: s.episode, index: i as u32 },
                 state: Arc::new(state),
@@ -353,7 +399,7 @@ pub fn measure(
         .map(|&a| breakdown(&|i| labels[i] == Some(a), a.short_name().to_string()))
         .filter_map(Result::transpose)
         .collect::<Result<Vec<_>>>()?;
-    let (mut forked, mut places) = (Vec::new(), Vec::new());
+    let (mut forked, mut places, mut labels_by_place) = (Vec::new(), Vec::new(), Vec::new());
     for (k, scene) in preset_scenes()?.iter().enumerate() {
         let o = OracleSettings {
             steps: settings.test_steps,
@@ -362,6 +408,7 @@ pub fn measure(
         };
         let states = fork_scene(scene, &o);
         places.push((states.len(), Predictability::of(&states).label_and_action));
+        labels_by_place.push(LabelPredictability::of(&states));
         forked.extend(states);
     }
     let p = Predictability::of(&forked);
@@ -379,6 +426,7 @@ pub fn measure(
         majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
         oracle: EventAccuracy { all: p.best.all, events: p.best.events },
         label_and_action: Some(EventAccuracy { all: told.all, events: told.events }),
+        by_label_ceilings: pool_by_label(&labels_by_place),
     })
 }
 
@@ -442,6 +490,19 @@ impl FrameCeiling {
             if !cells.is_empty() {
                 out.push(format!("{what} {name}, all three (handshake / eye contact / smile): {}", cells.join("; ")));
             }
+        }
+        if !self.by_label_ceilings.is_empty() {
+            let cells: Vec<String> = self
+                .by_label_ceilings
+                .iter()
+                .map(|l| {
+                    format!("{} ({} states): {:.3} / {:.3}", l.what, l.states, l.oracle.all, l.label_and_action.all)
+                })
+                .collect();
+            out.push(format!(
+                "the same labels, all three, hidden oracle / the label and the action: {}",
+                cells.join("; ")
+            ));
         }
         if self.settings.source != TrainingSource::Fresh {
             // The targets are the world's (a frame ceiling's), not a side run's.
@@ -589,6 +650,7 @@ mod tests {
             majority: EventAccuracy::default(),
             oracle: EventAccuracy::default(),
             label_and_action: None,
+            by_label_ceilings: vec![],
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -646,7 +708,7 @@ mod tests {
         let path = dir.path().join("side.json");
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         let e = load_for(&path, 100, 1, 8).unwrap_err().to_string();
-        assert!(e.contains("not a frame ceiling"), "{e}");
+        assert!(e.contains("a side run, not a frame ceiling"), "{e}");
         // As a side run it loads for a report of the same training data, and only for one.
         assert_eq!(load_side_run(&path, 100, 1, 8, 20).unwrap(), c);
         let e = load_side_run(&path, 100, 1, 8, 4646).unwrap_err().to_string();
@@ -691,5 +753,24 @@ mod tests {
         assert_eq!(c.by_action.iter().map(|b| b.steps).sum::<usize>(), 48);
         assert_eq!(c.by_label.iter().map(|b| b.steps).sum::<usize>(), 48);
         assert!(c.table_lines().iter().any(|l| l.contains("by the evaluators' label")));
+        // The oracle's figures per label cover the same labelled test states.
+        let (pnet, oracle): (Vec<_>, Vec<_>) = (
+            c.by_label.iter().map(|b| (b.what.clone(), b.steps)).collect(),
+            c.by_label_ceilings.iter().map(|l| (l.what.clone(), l.states)).collect(),
+        );
+        assert_eq!(pnet, oracle);
+        // Pooled back by their states, the labels' figures are the whole test set's.
+        let n = c.by_label_ceilings.iter().map(|l| l.states).sum::<usize>() as f64;
+        let mean = |f: &dyn Fn(&LabelCeiling) -> f64| {
+            c.by_label_ceilings.iter().map(|l| l.states as f64 * f(l)).sum::<f64>() / n
+        };
+        assert!(
+            (mean(&|l| l.oracle.all) - c.oracle.all).abs() < 1e-9,
+            "{} vs {}",
+            mean(&|l| l.oracle.all),
+            c.oracle.all
+        );
+        assert!((mean(&|l| l.label_and_action.all) - told.all).abs() < 1e-9);
+        assert!(c.table_lines().iter().any(|l| l.starts_with("the same labels, all three, hidden oracle")));
     }
 }

@@ -438,6 +438,21 @@ fn bad_input_gets_a_clear_error() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(error), "{flag} {file}: {stderr}");
     }
+    // Both were scored on the simulated test set: neither stands beside dataset folders.
+    let ceiling = docs.join("frame-ceiling.json");
+    let out = report(&[
+        "--profile",
+        "paper",
+        "--out",
+        "/nonexistent/x",
+        "--test-data",
+        "/nonexistent/folder",
+        "--frame-ceiling",
+        ceiling.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("cannot stand beside a Pnet tested on dataset folders"), "{stderr}");
 
     // A test set without evaluator labels cannot score decisions.
     let dir = tempfile::tempdir().unwrap();

@@ -77,6 +77,39 @@ impl Predictability {
     }
 }
 
+/// The best possible and the label-and-action accuracy over the states the
+/// evaluators gave one label: where in a place the frames' figures fall short.
+/// Both pool per (label, action) or per state, so these are the pooled
+/// figures restricted to the label's states.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LabelPredictability {
+    pub label: Action,
+    pub states: usize,
+    pub best: Accuracy,
+    pub label_and_action: Accuracy,
+}
+
+impl LabelPredictability {
+    /// One per label the states have, in the order W, LTH, H, HS.
+    pub fn of(states: &[StateForks]) -> Vec<LabelPredictability> {
+        Action::ALL
+            .iter()
+            .filter_map(|&label| {
+                let part: Vec<StateForks> = states.iter().filter(|s| s.label == Some(label)).cloned().collect();
+                (!part.is_empty()).then(|| {
+                    let p = Predictability::of(&part);
+                    LabelPredictability {
+                        label,
+                        states: part.len(),
+                        best: p.best,
+                        label_and_action: p.label_and_action,
+                    }
+                })
+            })
+            .collect()
+    }
+}
+
 /// [`Predictability::label_and_action`] of each place, `(states, figure)`,
 /// averaged over the places' states: one predictor per place.
 pub fn label_and_action_by_place(places: &[(usize, Accuracy)]) -> Accuracy {

@@ -27,7 +27,7 @@ pub mod targets;
 use crate::policy::{Policy, RandomPolicy};
 use crate::sim::hidden::HiddenSim;
 use crate::sim::SceneConfig;
-use ceilings::{EyeContactAfterLabel, Predictability};
+use ceilings::{EyeContactAfterLabel, LabelPredictability, Predictability};
 use forks::{ForkableWorld, StateForks};
 use hri_common::reward::{RewardMode, RewardTable, Rounding};
 use hri_common::{Action, State};
@@ -71,6 +71,10 @@ pub struct SceneOracle {
     pub policies: Vec<ObjectivePolicy>,
     /// The evaluator's label of each state (W..HS), in the run's order.
     pub labels: Vec<Action>,
+    /// The best possible and the label-and-action accuracy per label (none
+    /// in figures written before they were measured).
+    #[serde(default)]
+    pub by_label: Vec<LabelPredictability>,
 }
 
 /// The objectives the command prints: the three tables of Table 4 under
@@ -139,6 +143,7 @@ pub fn analyse(scene: &str, states: &[StateForks], forks: usize, objectives: &[(
         handshake_split: HandshakeSplit::of(states),
         policies: objectives.iter().map(|(name, r)| ObjectivePolicy::of(name, *r, states)).collect(),
         labels: states.iter().map(|s| s.label.unwrap_or(Action::Wait)).collect(),
+        by_label: LabelPredictability::of(states),
     }
 }
 
@@ -251,8 +256,16 @@ mod tests {
                 (ToyWorld { person: person(i) }, Some(if person(i) { Action::LookTowardsHuman } else { Action::Wait }))
             })
             .collect();
-        let p = analyse("toy", &fork_worlds(&labelled, &settings), settings.forks, &[]).predictability;
+        let o = analyse("toy", &fork_worlds(&labelled, &settings), settings.forks, &[]);
+        let p = o.predictability;
         close("labelled, all three", p.label_and_action.all, p.best.all);
+        // By label: nobody (W) is certain; a person (LTH) is HS's 1 and the others' 1/2.
+        let [w, lth] = [o.by_label[0], o.by_label[1]];
+        assert_eq!((w.label, w.states, lth.label, lth.states), (Action::Wait, 600, Action::LookTowardsHuman, 1400));
+        close("W's best", w.best.all, 1.0);
+        close("W's label and action", w.label_and_action.all, 1.0);
+        close("LTH's best", lth.best.all, 0.25 + 0.75 * 0.5);
+        close("LTH's label and action", lth.label_and_action.all, 0.25 + 0.75 * 0.5);
         for j in 0..NUM_EVENTS {
             close("labelled, one event", p.label_and_action.events[j], p.best.events[j]);
         }
@@ -268,5 +281,12 @@ mod tests {
         assert!(p.best.all >= p.majority.all - 0.05 && p.best.all <= 1.0, "{p:?}");
         assert!(o.policies.iter().all(|q| (q.shares.iter().sum::<f64>() - 1.0).abs() < 1e-9));
         assert_eq!(o.labels.len(), 60);
+        // The labels' parts add up to the place: the pooled figures are their weighted means.
+        assert_eq!(o.by_label.iter().map(|l| l.states).sum::<usize>(), 60);
+        let mean = |f: &dyn Fn(&LabelPredictability) -> f64| {
+            o.by_label.iter().map(|l| l.states as f64 * f(l)).sum::<f64>() / 60.0
+        };
+        assert!((mean(&|l| l.best.all) - p.best.all).abs() < 1e-9);
+        assert!((mean(&|l| l.label_and_action.all) - p.label_and_action.all).abs() < 1e-9);
     }
 }

@@ -24,6 +24,19 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
         "  knowing only the evaluators' label and the action: all three {:.3}, handshake {:.3}, eye contact {:.3}, smile {:.3}",
         l.all, l.events[0], l.events[1], l.events[2]
     ));
+    if !o.by_label.is_empty() {
+        let parts: Vec<String> = o
+            .by_label
+            .iter()
+            .map(|l| {
+                format!("{} ({}) {:.3} / {:.3}", l.label.short_name(), l.states, l.best.all, l.label_and_action.all)
+            })
+            .collect();
+        out.push(format!(
+            "  by the evaluators' label, all three, best possible / the label and the action: {}",
+            parts.join("; ")
+        ));
+    }
     out.push(format!(
         "  states in which some action's every event is below 0.05 or at least 0.95: {:.1}%",
         100.0 * p.confident_states

@@ -425,7 +425,8 @@ fn table1(md: &mut String, r: &ReportResults) {
 fn side_run_line(r: &ReportResults) -> Option<String> {
     let side = r.pnet_side_run.as_ref()?;
     let a = &side.test;
-    let seen = side.curve.get(side.best_round.saturating_sub(1)).map_or(0, |c| c.steps_seen);
+    // Rounds count from 1; round 0 is "no round was best" (nothing scored).
+    let seen = side.best_round.checked_sub(1).and_then(|i| side.curve.get(i)).map_or(0, |c| c.steps_seen);
     Some(format!(
         "Side run (`hri-frame-ceiling --report-data`, not the `paper` profile): the same architecture trained with \
          Adam (lr {}, minibatch {}) on this report's own training data reached {:.1} all three (handshake {:.1}, eye \

@@ -114,7 +114,15 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let profile = &run.profile;
     profile.validate()?;
     let specs = select_models(&run.models)?;
-    // Read first, so that a wrong file is refused before hours of work.
+    // Read first, so that a wrong file is refused before hours of work. Both
+    // were scored on the simulated test set, so neither stands beside a Pnet
+    // scored on dataset folders.
+    if let (Some(path), false) = (run.frame_ceiling.as_ref().or(run.pnet_side_run.as_ref()), run.test_data.is_empty()) {
+        return Err(EvalError::Config(format!(
+            "{}: scored on the simulated test set, so it cannot stand beside a Pnet tested on dataset folders",
+            path.display()
+        )));
+    }
     let frame_ceiling = match &run.frame_ceiling {
         Some(path) => Some(crate::frame_ceiling::load_for(
             path,
