@@ -234,7 +234,7 @@ fn transitions(steps: Vec<Step>) -> Vec<Transition> {
 
 /// One step of the fixed training set, kept without its depth frames: Pnet
 /// reads only the gray ones (eq. 8's input; tested below), and the report's
-/// 13,938 training steps at 198x198 take 4.4 GB so instead of 8.7.
+/// 13,938 training steps at 198x198 take 4.4 GB instead of 8.7.
 struct GrayStep {
     gray: Vec<u8>,
     action: Action,
