@@ -4,6 +4,7 @@
 //! function of them.
 
 use super::refusals::HandshakeCase;
+use crate::sim::evaluator::Busy;
 use crate::sim::hidden::step_world;
 use crate::sim::world::World;
 use crate::toy_scene::toy_response;
@@ -104,6 +105,9 @@ pub struct StateForks {
     /// In an HS-labelled state of the simulated place, the case of the person
     /// HS would be offered to ([`super::refusals`]).
     pub hs_case: Option<HandshakeCase>,
+    /// In a W-labelled state of the simulated place, what keeps the people
+    /// in view busy ([`super::waits`]).
+    pub w_case: Option<Vec<Busy>>,
 }
 
 impl StateForks {
@@ -126,7 +130,7 @@ impl StateForks {
                 by_action[a.index()].halves[k % 2][code] += 1;
             }
         }
-        StateForks { label, taken, events, by_action, hs_case: None }
+        StateForks { label, taken, events, by_action, hs_case: None, w_case: None }
     }
 
     pub fn of(&self, a: Action) -> &ActionForks {

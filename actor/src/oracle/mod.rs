@@ -23,6 +23,7 @@ pub mod objectives;
 pub mod refusals;
 pub mod table;
 pub mod targets;
+pub mod waits;
 
 use crate::policy::{Policy, RandomPolicy};
 use crate::sim::hidden::HiddenSim;
@@ -34,6 +35,7 @@ use hri_common::{Action, State};
 use objectives::ObjectivePolicy;
 use refusals::{HandshakeCase, HandshakeSplit};
 use serde::{Deserialize, Serialize};
+use waits::{wait_case, WaitSplit};
 
 /// How much to fork.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +77,10 @@ pub struct SceneOracle {
     /// in figures written before they were measured).
     #[serde(default)]
     pub by_label: Vec<LabelPredictability>,
+    /// The W-labelled states split by what the people in view do (empty in
+    /// figures written before it was measured).
+    #[serde(default)]
+    pub wait_split: WaitSplit,
 }
 
 /// The objectives the command prints: the three tables of Table 4 under
@@ -102,11 +108,15 @@ pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateF
         let label = sim.label();
         let action = policy.choose(&no_frames).expect("a random policy does not fail").action;
         let world = sim.world().clone();
+        // What the state's own frames show, before the step draws the next.
+        let w_case = if label == Action::Wait { wait_case(sim.frames()) } else { None };
         let outcome = sim.step(action);
         let state_seed = settings.seed.wrapping_mul(0x1000_0000_01b3) ^ i as u64;
         let mut forks = StateForks::measure(&world, Some(label), action, outcome.events, settings.forks, state_seed);
-        if label == Action::Handshake {
-            forks.hs_case = Some(HandshakeCase::of(&world));
+        match label {
+            Action::Handshake => forks.hs_case = Some(HandshakeCase::of(&world)),
+            Action::Wait => forks.w_case = w_case,
+            _ => {}
         }
         out.push(forks);
         if outcome.terminal && i + 1 < settings.steps {
@@ -144,6 +154,7 @@ pub fn analyse(scene: &str, states: &[StateForks], forks: usize, objectives: &[(
         policies: objectives.iter().map(|(name, r)| ObjectivePolicy::of(name, *r, states)).collect(),
         labels: states.iter().map(|s| s.label.unwrap_or(Action::Wait)).collect(),
         by_label: LabelPredictability::of(states),
+        wait_split: WaitSplit::of(states.iter().filter_map(|s| s.w_case.as_ref())),
     }
 }
 

@@ -70,6 +70,19 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
             r.certain
         ));
     }
+    let waits = &o.wait_split;
+    if waits.labelled_w > 0 {
+        let rows: Vec<String> = waits
+            .rows
+            .iter()
+            .map(|r| format!("{} {:.1}%", r.name(), 100.0 * r.states as f64 / waits.labelled_w as f64))
+            .collect();
+        out.push(format!(
+            "  the {} states labelled W, by what the people in view do: {}",
+            waits.labelled_w,
+            rows.join("; ")
+        ));
+    }
     out.push(format!(
         "  {:<22} {:>28} | {:>6} | {:>23} | {:>5} {:>5} | {:>8}",
         "best policy of",

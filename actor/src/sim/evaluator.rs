@@ -22,6 +22,7 @@ use super::person::{Activity, Facing, Intent, PersonPose};
 use super::render::FrameView;
 use super::response::{in_front_of_robot, zone, Zone, SENSE_RANGE_M};
 use hri_common::Action;
+use serde::{Deserialize, Serialize};
 
 /// The action a human evaluator would judge appropriate for the state whose
 /// frames are `frames` (oldest first; Wait for none).
@@ -49,24 +50,62 @@ pub fn looking(frames: &[FrameView], id: u32) -> bool {
 
 /// The label one person alone calls for, seen in `view`, `looking` at the robot or not.
 pub fn person_label(view: &FrameView, p: &PersonPose, looking: bool) -> Action {
-    let d = p.distance();
-    if d > SENSE_RANGE_M || !Camera::in_view(p.bearing(), view.head.yaw) {
+    if !counts_for_label(view, p) {
         return Action::Wait;
     }
-    let busy = match p.activity {
-        Activity::Camera => true,
-        Activity::Phone | Activity::Talking => !looking,
-        Activity::Free => false,
-    };
-    if busy || p.intent == Intent::Leaving {
+    if busy_with(p, looking).is_some() {
         return Action::Wait;
     }
     let standing_in_front = p.stride.is_none() && in_front_of_robot(p.x, p.y);
-    match (zone(d), looking) {
+    match (zone(p.distance()), looking) {
         (_, true) if standing_in_front => Action::Handshake,
         (Zone::Near, _) | (_, true) => Action::LookTowardsHuman,
         (_, false) => Action::WaveHand,
     }
+}
+
+/// What keeps a person from being addressed, by the evaluators' rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Busy {
+    /// Going away (whatever they are doing).
+    Leaving,
+    /// A camera in front of the face.
+    Camera,
+    /// On the phone, not looking at the robot.
+    Phone,
+    /// Talking with their party, not looking at the robot.
+    Talking,
+}
+
+impl Busy {
+    pub fn name(self) -> &'static str {
+        match self {
+            Busy::Leaving => "leaving",
+            Busy::Camera => "camera",
+            Busy::Phone => "phone",
+            Busy::Talking => "talking",
+        }
+    }
+}
+
+/// Why `p`, `looking` at the robot or not, calls for nothing; None when
+/// they are free to be addressed.
+pub fn busy_with(p: &PersonPose, looking: bool) -> Option<Busy> {
+    if p.intent == Intent::Leaving {
+        return Some(Busy::Leaving);
+    }
+    match p.activity {
+        Activity::Camera => Some(Busy::Camera),
+        Activity::Phone if !looking => Some(Busy::Phone),
+        Activity::Talking if !looking => Some(Busy::Talking),
+        _ => None,
+    }
+}
+
+/// Whether `p` counts for the label in `view`: within the robot's 6 m and
+/// inside the frame.
+pub fn counts_for_label(view: &FrameView, p: &PersonPose) -> bool {
+    p.distance() <= SENSE_RANGE_M && Camera::in_view(p.bearing(), view.head.yaw)
 }
 
 fn rank(a: Action) -> u8 {
