@@ -114,6 +114,10 @@ pub struct Breakdown {
     pub what: String,
     pub steps: usize,
     pub accuracy: EventAccuracy,
+    /// The majority guess of the same steps: a part the Pnet does not read
+    /// at all scores it (None in files written before it was kept).
+    #[serde(default)]
+    pub majority: Option<EventAccuracy>,
 }
 
 /// One round of the learning curve.
@@ -385,7 +389,9 @@ pub fn measure(
         let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
         Ok((!part.is_empty())
             .then(|| -> Result<Breakdown> {
-                Ok(Breakdown { what, steps: part.len(), accuracy: (&score(&net, &part, settings.minibatch)?).into() })
+                let scored = score(&net, &part, settings.minibatch)?;
+                let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
+                Ok(Breakdown { what, steps: part.len(), accuracy: (&scored).into(), majority: Some(majority) })
             })
             .transpose()?)
     };
@@ -481,8 +487,9 @@ impl FrameCeiling {
                 .iter()
                 .map(|b| {
                     let a = &b.accuracy;
+                    let majority = b.majority.map_or(String::new(), |m| format!(", majority {:.3}", m.all));
                     format!(
-                        "{} ({} steps): {:.3} ({:.3} / {:.3} / {:.3})",
+                        "{} ({} steps): {:.3} ({:.3} / {:.3} / {:.3}){majority}",
                         b.what, b.steps, a.all, a.events[0], a.events[1], a.events[2]
                     )
                 })
@@ -752,7 +759,13 @@ mod tests {
         // Every test step is in one action's part, and every labelled one in one label's.
         assert_eq!(c.by_action.iter().map(|b| b.steps).sum::<usize>(), 48);
         assert_eq!(c.by_label.iter().map(|b| b.steps).sum::<usize>(), 48);
-        assert!(c.table_lines().iter().any(|l| l.contains("by the evaluators' label")));
+        assert!(c.table_lines().iter().any(|l| l.contains("by the evaluators' label") && l.contains(", majority ")));
+        // Each part's majority guess: no triple is more frequent than its own
+        // value of any one event, and each event's majority is at least half.
+        for b in c.by_action.iter().chain(&c.by_label) {
+            let m = b.majority.expect("measured");
+            assert!(m.events.iter().all(|&e| e >= 0.5 && m.all <= e + 1e-12), "{b:?}");
+        }
         // The oracle's figures per label cover the same labelled test states.
         let (pnet, oracle): (Vec<_>, Vec<_>) = (
             c.by_label.iter().map(|b| (b.what.clone(), b.steps)).collect(),
