@@ -52,6 +52,34 @@ pub enum TrainingSource {
     ReportData { steps_per_scene: usize },
 }
 
+/// What Pnet's three outputs are trained to say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PnetTarget {
+    /// The next step's events (handshake, eye contact, smile): the ceiling.
+    #[default]
+    Events,
+    /// The evaluators' label of the state itself, one output each for HS,
+    /// LTH and H (W: none), the action input kept: a probe of whether the
+    /// paper's net reads from the frames what the label reads, apart from
+    /// learning how people answer each action. Not a ceiling.
+    Label,
+}
+
+impl PnetTarget {
+    /// What `step` teaches Pnet under this target.
+    fn of(self, step: &Step) -> Events {
+        match self {
+            PnetTarget::Events => step.events,
+            PnetTarget::Label => Events {
+                handshake: step.label == Some(Action::Handshake),
+                eye_contact: step.label == Some(Action::LookTowardsHuman),
+                smile: step.label == Some(Action::WaveHand),
+            },
+        }
+    }
+}
+
 /// How the ceiling is measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CeilingSettings {
@@ -62,6 +90,10 @@ pub struct CeilingSettings {
     /// A ceiling written before this field was fresh.
     #[serde(default)]
     pub source: TrainingSource,
+    /// The events (a ceiling or a side run) or the label (a probe). A file
+    /// written before this field trained on the events.
+    #[serde(default)]
+    pub target: PnetTarget,
     /// Fresh random-policy steps per round, split evenly over the presets.
     pub round_steps: usize,
     /// Validation steps per preset (held out, recorded once).
@@ -88,6 +120,7 @@ impl Default for CeilingSettings {
             minibatch: 64,
             adam: AdamConfig::default(),
             source: TrainingSource::Fresh,
+            target: PnetTarget::Events,
             round_steps: 1500,
             validation_steps: 200,
             test_steps: 560,
@@ -220,15 +253,15 @@ fn record(settings: &CeilingSettings, seeds: impl Fn(usize) -> u64, steps_per_sc
     Ok(out)
 }
 
-fn transitions(steps: Vec<Step>) -> Vec<Transition> {
+fn transitions(steps: Vec<Step>, target: PnetTarget) -> Vec<Transition> {
     steps
         .into_iter()
         .enumerate()
         .map(|(i, s)| Transition {
             key: StepKey { stream: 0, episode: s.episode, index: i as u32 },
+            events: target.of(&s),
             state: Arc::new(s.state),
             action: s.action,
-            events: s.events,
             // Pnet never reads s(t+1): a terminal transition uploads no second state.
             terminal: true,
             next_state: None,
@@ -309,11 +342,18 @@ pub fn measure(
     let started = Instant::now();
     let scenes = preset_scenes()?.len();
     info!(frame_size = settings.frame_size, "recording the validation and test sets");
-    let validation =
-        transitions(record(settings, |k| stream_seed(settings.data_seed, None, k), settings.validation_steps)?);
+    if settings.target == PnetTarget::Label && settings.source != TrainingSource::Fresh {
+        return Err(EvalError::Config(
+            "a label probe trains on fresh steps only (the report's data keep no labels)".into(),
+        ));
+    }
+    let validation = transitions(
+        record(settings, |k| stream_seed(settings.data_seed, None, k), settings.validation_steps)?,
+        settings.target,
+    );
     let test_steps = record(settings, |k| scene_seed(settings.data_seed, Purpose::Test, k), settings.test_steps)?;
     let labels: Vec<Option<Action>> = test_steps.iter().map(|s| s.label).collect();
-    let test = transitions(test_steps);
+    let test = transitions(test_steps, settings.target);
     let fixed = match settings.source {
         TrainingSource::Fresh => None,
         TrainingSource::ReportData { steps_per_scene } => {
@@ -349,8 +389,10 @@ pub fn measure(
             steps_seen += fixed.len();
         } else {
             let per_scene = settings.round_steps.div_ceil(scenes);
-            let mut fresh =
-                transitions(record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?);
+            let mut fresh = transitions(
+                record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?,
+                settings.target,
+            );
             fresh.shuffle(&mut rng);
             for chunk in fresh.chunks(settings.minibatch) {
                 let refs: Vec<&Transition> = chunk.iter().collect();
@@ -406,7 +448,10 @@ pub fn measure(
         .filter_map(Result::transpose)
         .collect::<Result<Vec<_>>>()?;
     let (mut forked, mut places, mut labels_by_place) = (Vec::new(), Vec::new(), Vec::new());
-    for (k, scene) in preset_scenes()?.iter().enumerate() {
+    // The label is a function of the hidden state: a probe's best possible is
+    // reading it exactly, and the events' oracle says nothing of it.
+    let forked_scenes = if settings.target == PnetTarget::Events { preset_scenes()? } else { Vec::new() };
+    for (k, scene) in forked_scenes.iter().enumerate() {
         let o = OracleSettings {
             steps: settings.test_steps,
             forks: settings.oracle_forks,
@@ -417,8 +462,15 @@ pub fn measure(
         labels_by_place.push(LabelPredictability::of(&states));
         forked.extend(states);
     }
-    let p = Predictability::of(&forked);
-    let told = label_and_action_by_place(&places);
+    let (oracle, label_and_action) = if settings.target == PnetTarget::Events {
+        let (p, told) = (Predictability::of(&forked), label_and_action_by_place(&places));
+        (
+            EventAccuracy { all: p.best.all, events: p.best.events },
+            Some(EventAccuracy { all: told.all, events: told.events }),
+        )
+    } else {
+        (EventAccuracy { all: 1.0, events: [1.0; NUM_EVENTS] }, None)
+    };
     Ok(FrameCeiling {
         settings: settings.clone(),
         backend: net.numerics(),
@@ -430,8 +482,8 @@ pub fn measure(
         by_action,
         by_label,
         majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
-        oracle: EventAccuracy { all: p.best.all, events: p.best.events },
-        label_and_action: Some(EventAccuracy { all: told.all, events: told.events }),
+        oracle,
+        label_and_action,
         by_label_ceilings: pool_by_label(&labels_by_place),
     })
 }
@@ -444,6 +496,9 @@ impl FrameCeiling {
         let row = |a: &EventAccuracy| [a.all, a.events[0], a.events[1], a.events[2]];
         let (ceiling, majority, oracle) = (row(&self.test), row(&self.majority), row(&self.oracle));
         let seen = self.curve.last().map_or(0, |r| r.steps_seen);
+        if self.settings.target == PnetTarget::Label {
+            return self.probe_lines();
+        }
         let (what, trained_on) = match self.settings.source {
             TrainingSource::Fresh => ("frame ceiling", format!("{seen} fresh random-policy steps")),
             TrainingSource::ReportData { steps_per_scene } => (
@@ -456,18 +511,7 @@ impl FrameCeiling {
             ),
         };
         let mut out = vec![
-            format!(
-                "{what}: Pnet (the paper's architecture, {}x{}) trained with Adam (lr {}, minibatch {}) on {trained_on}; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
-                self.settings.frame_size,
-                self.settings.frame_size,
-                self.settings.adam.lr,
-                self.settings.minibatch,
-                self.best_round,
-                self.curve.len(),
-                self.stopped,
-                self.test_steps,
-                self.backend
-            ),
+            self.header(what, &trained_on),
             "| | all three | handshake | eye contact | smile |".into(),
             "| --- | --- | --- | --- | --- |".into(),
         ];
@@ -528,6 +572,46 @@ impl FrameCeiling {
     }
 }
 
+impl FrameCeiling {
+    /// The first line of a table: what was trained, on what, and how it stopped.
+    fn header(&self, what: &str, trained_on: &str) -> String {
+        format!(
+            "{what}: Pnet (the paper's architecture, {}x{}, the action as input) trained with Adam (lr {}, minibatch {}) on {trained_on}; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
+            self.settings.frame_size,
+            self.settings.frame_size,
+            self.settings.adam.lr,
+            self.settings.minibatch,
+            self.best_round,
+            self.curve.len(),
+            self.stopped,
+            self.test_steps,
+            self.backend
+        )
+    }
+
+    /// A label probe's table: how often the label is read exactly, and each
+    /// label's output, beside the majority guess (W for every state).
+    fn probe_lines(&self) -> Vec<String> {
+        let row =
+            |a: &EventAccuracy| format!("{:.3} | {:.3} | {:.3} | {:.3}", a.all, a.events[0], a.events[1], a.events[2]);
+        let seen = self.curve.last().map_or(0, |r| r.steps_seen);
+        let trained_on = format!("{seen} fresh random-policy steps to say the evaluators' label of the state");
+        let mut out = vec![
+            self.header("label probe", &trained_on),
+            "| | label read exactly | HS or not | LTH or not | H or not |".into(),
+            "| --- | --- | --- | --- | --- |".into(),
+            format!("| label probe (test set) | {} |", row(&self.test)),
+            format!("| majority guess: W everywhere (test set) | {} |", row(&self.majority)),
+        ];
+        let cells: Vec<String> =
+            self.by_label.iter().map(|b| format!("{} ({} steps): {:.3}", b.what, b.steps, b.accuracy.all)).collect();
+        if !cells.is_empty() {
+            out.push(format!("label probe by the evaluators' label, read exactly: {}", cells.join("; ")));
+        }
+        out
+    }
+}
+
 fn yes(b: bool) -> &'static str {
     if b {
         "met"
@@ -541,6 +625,7 @@ fn yes(b: bool) -> &'static str {
 /// steps per scene): its figures would stand beside the wrong Pnet.
 pub fn load_for(path: &std::path::Path, frame_size: usize, data_seed: u64, test_steps: usize) -> Result<FrameCeiling> {
     let c = read_for_test_set(path, frame_size, data_seed, test_steps)?;
+    not_a_probe(path, &c)?;
     if let TrainingSource::ReportData { .. } = c.settings.source {
         return Err(EvalError::Config(format!(
             "{}: Pnet trained on the report's own training data, a side run, not a frame ceiling (that trains on fresh steps)",
@@ -562,6 +647,7 @@ pub fn load_side_run(
     train_steps: usize,
 ) -> Result<FrameCeiling> {
     let c = read_for_test_set(path, frame_size, data_seed, test_steps)?;
+    not_a_probe(path, &c)?;
     match c.settings.source {
         TrainingSource::ReportData { steps_per_scene } if steps_per_scene == train_steps => Ok(c),
         TrainingSource::ReportData { steps_per_scene } => Err(EvalError::Config(format!(
@@ -570,6 +656,17 @@ pub fn load_side_run(
         ))),
         TrainingSource::Fresh => Err(EvalError::Config(format!(
             "{}: a frame ceiling (fresh steps), not a side run on the report's training data (--report-data)",
+            path.display()
+        ))),
+    }
+}
+
+/// Refuses a label probe where event predictions are asked for.
+fn not_a_probe(path: &std::path::Path, c: &FrameCeiling) -> Result<()> {
+    match c.settings.target {
+        PnetTarget::Events => Ok(()),
+        PnetTarget::Label => Err(EvalError::Config(format!(
+            "{}: a label probe (Pnet trained to read the state's label), not event predictions",
             path.display()
         ))),
     }
@@ -603,9 +700,13 @@ fn read_for_test_set(
 }
 
 /// One line of the learning curve.
-pub fn round_line(r: &Round) -> String {
+pub fn round_line(r: &Round, target: PnetTarget) -> String {
+    let [all, a, b, c] = match target {
+        PnetTarget::Events => ["all three", "handshake", "eye contact", "smile"],
+        PnetTarget::Label => ["label read exactly", "HS or not", "LTH or not", "H or not"],
+    };
     format!(
-        "round {:>3}: {:>7} steps seen, train BCE {:.4}, validation all three {:.3} (handshake {:.3}, eye contact {:.3}, smile {:.3}), {:.0} s",
+        "round {:>3}: {:>7} steps seen, train BCE {:.4}, validation {all} {:.3} ({a} {:.3}, {b} {:.3}, {c} {:.3}), {:.0} s",
         r.round,
         r.steps_seen,
         r.train_loss,
@@ -675,7 +776,7 @@ mod tests {
     #[test]
     fn pnet_reads_only_the_gray_frames() {
         let steps = record(&CeilingSettings { frame_size: 100, ..CeilingSettings::default() }, |_| 5, 4).unwrap();
-        let full = transitions(steps.clone());
+        let full = transitions(steps.clone(), PnetTarget::Events);
         let gray: Vec<GrayStep> = steps
             .into_iter()
             .map(|s| GrayStep { gray: s.state.gray, action: s.action, events: s.events, episode: s.episode })
@@ -729,6 +830,50 @@ mod tests {
         let side =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-report/pnet-adam/side-run.json");
         assert!(load_side_run(&side, 198, 1, 560, 4646).is_ok());
+    }
+
+    /// A label probe trains Pnet's outputs on the state's label: each output
+    /// is "this label or not", so each one's majority guess is one minus its
+    /// label's share; it prints its own table and is refused where event
+    /// predictions are asked for.
+    #[test]
+    fn a_label_probe_reads_the_state_and_is_no_ceiling() {
+        let settings = CeilingSettings {
+            frame_size: 100,
+            round_steps: 96,
+            validation_steps: 16,
+            test_steps: 16,
+            max_rounds: 2,
+            target: PnetTarget::Label,
+            ..CeilingSettings::default()
+        };
+        let c = measure(&settings, &BackendChoice::default(), |_| {}).unwrap();
+        let share = |label: &str| {
+            c.by_label.iter().find(|b| b.what == label).map_or(0, |b| b.steps) as f64 / c.test_steps as f64
+        };
+        for (j, label) in ["HS", "LTH", "H"].into_iter().enumerate() {
+            assert!((c.majority.events[j] - (1.0 - share(label)).max(share(label))).abs() < 1e-9, "{label}: {c:?}");
+        }
+        // The most frequent triple is the most frequent label's.
+        let most = ["W", "LTH", "H", "HS"].map(share).into_iter().fold(0.0, f64::max);
+        assert!((c.majority.all - most).abs() < 1e-9, "{:?} {most}", c.majority);
+        assert_eq!((c.oracle.all, c.label_and_action), (1.0, None));
+        let lines = c.table_lines();
+        assert!(lines[0].starts_with("label probe:") && !lines.iter().any(|l| l.starts_with("targets:")), "{lines:?}");
+        let curve = round_line(&c.curve[0], PnetTarget::Label);
+        assert!(
+            curve.contains("label read exactly") && curve.contains("H or not") && !curve.contains("smile"),
+            "{curve}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("probe.json");
+        std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
+        for e in [load_for(&path, 100, 1, 16).unwrap_err(), load_side_run(&path, 100, 1, 16, 20).unwrap_err()] {
+            assert!(e.to_string().contains("a label probe"), "{e}");
+        }
+        let fixed = CeilingSettings { source: TrainingSource::ReportData { steps_per_scene: 4 }, ..settings };
+        let e = measure(&fixed, &BackendChoice::default(), |_| {}).unwrap_err().to_string();
+        assert!(e.contains("fresh steps only"), "{e}");
     }
 
     /// A small ceiling really trains and scores (the smallest frames the

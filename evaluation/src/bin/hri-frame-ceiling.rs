@@ -4,10 +4,16 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings, TrainingSource};
+use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings, PnetTarget, TrainingSource};
 use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum Target {
+    Events,
+    Label,
+}
 
 /// Train the paper's Pnet supervised (Adam) on fresh random-policy steps of
 /// the three presets until a held-out validation set stops improving, then
@@ -46,6 +52,11 @@ struct Cli {
     /// paper-schedule Pnet's data with Adam, a side run and not a ceiling.
     #[arg(long, value_name = "STEPS_PER_PRESET")]
     report_data: Option<usize>,
+    /// What Pnet learns to predict: the next step's events (the ceiling), or
+    /// `label`, the evaluators' label of the state (a probe of whether the
+    /// net reads the situation from the frames; fresh steps only)
+    #[arg(long, value_enum, default_value_t = Target::Events)]
+    target: Target,
     /// Tensor library: candle or tch (a build with `--features tch`).
     #[arg(long, default_value = "candle")]
     backend: String,
@@ -71,6 +82,9 @@ fn run(cli: Cli) -> Result<()> {
     if cli.minibatch == 0 || cli.round_steps < cli.minibatch || cli.patience == 0 {
         anyhow::bail!("--minibatch and --patience must be at least 1 and --round-steps at least one minibatch");
     }
+    if cli.target == Target::Label && cli.report_data.is_some() {
+        anyhow::bail!("--target label trains on fresh steps only: leave out --report-data");
+    }
     if cli.report_data == Some(0) {
         anyhow::bail!("--report-data needs at least one step per preset");
     }
@@ -86,11 +100,15 @@ fn run(cli: Cli) -> Result<()> {
         source: cli
             .report_data
             .map_or(TrainingSource::Fresh, |steps_per_scene| TrainingSource::ReportData { steps_per_scene }),
+        target: match cli.target {
+            Target::Events => PnetTarget::Events,
+            Target::Label => PnetTarget::Label,
+        },
         ..CeilingSettings::default()
     };
     settings.adam.lr = cli.lr;
     let backend = BackendChoice { kind: cli.backend.parse()?, device: cli.device };
-    let ceiling = measure(&settings, &backend, |r| println!("{}", round_line(r)))?;
+    let ceiling = measure(&settings, &backend, |r| println!("{}", round_line(r, settings.target)))?;
     for line in ceiling.table_lines() {
         println!("{line}");
     }
