@@ -21,6 +21,7 @@
 
 use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
+use crate::probe_reading::ProbeReading;
 use crate::test_set::{score_predictions, PnetAccuracy};
 use hri_actor::oracle::ceilings::{label_and_action_by_place, LabelPredictability, Predictability};
 use hri_actor::oracle::fork_scene;
@@ -194,6 +195,10 @@ pub struct FrameCeiling {
     /// written before it was measured.
     #[serde(default)]
     pub by_label_ceilings: Vec<LabelCeiling>,
+    /// A label probe's ranking and confusion on the test states (None for
+    /// the events, and in probes written before it was kept).
+    #[serde(default)]
+    pub probe_reading: Option<ProbeReading>,
 }
 
 /// The oracle's figures over the test states of one label, pooled over the places.
@@ -318,13 +323,18 @@ fn gray_transitions(frame_size: usize, steps: &[&GrayStep]) -> Vec<Transition> {
 /// with the majority guess beside it: `test_set::score_predictions`, the
 /// report's own scoring.
 pub fn score(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<PnetAccuracy> {
+    let actual: Vec<Events> = data.iter().map(|t| t.events).collect();
+    score_predictions(&predict(backend, data, minibatch)?, &actual)
+}
+
+/// `backend`'s Pnet outputs (probabilities) for each of `data`.
+fn predict(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<Vec<[f32; NUM_EVENTS]>> {
     let mut predicted = Vec::with_capacity(data.len());
     for chunk in data.chunks(minibatch) {
         let refs: Vec<&Transition> = chunk.iter().collect();
         predicted.extend(backend.pnet_predict(&backend.upload(&refs)?)?);
     }
-    let actual: Vec<Events> = data.iter().map(|t| t.events).collect();
-    score_predictions(&predicted, &actual)
+    Ok(predicted)
 }
 
 impl From<&PnetAccuracy> for EventAccuracy {
@@ -426,6 +436,13 @@ pub fn measure(
         net.import_state(state, "the best round's weights")?;
     }
     let test_scored = score(&net, &test, settings.minibatch)?;
+    let probe_reading = match settings.target {
+        PnetTarget::Events => None,
+        PnetTarget::Label => {
+            let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
+            Some(ProbeReading::of(&predict(&net, &test, settings.minibatch)?, &known))
+        }
+    };
     // One part per action or label that the test set has.
     let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Option<Breakdown>> {
         let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
@@ -485,6 +502,7 @@ pub fn measure(
         oracle,
         label_and_action,
         by_label_ceilings: pool_by_label(&labels_by_place),
+        probe_reading,
     })
 }
 
@@ -607,6 +625,9 @@ impl FrameCeiling {
             self.by_label.iter().map(|b| format!("{} ({} steps): {:.3}", b.what, b.steps, b.accuracy.all)).collect();
         if !cells.is_empty() {
             out.push(format!("label probe by the evaluators' label, read exactly: {}", cells.join("; ")));
+        }
+        if let Some(reading) = &self.probe_reading {
+            out.extend(reading.lines());
         }
         out
     }
@@ -759,6 +780,7 @@ mod tests {
             oracle: EventAccuracy::default(),
             label_and_action: None,
             by_label_ceilings: vec![],
+            probe_reading: None,
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -858,7 +880,15 @@ mod tests {
         let most = ["W", "LTH", "H", "HS"].map(share).into_iter().fold(0.0, f64::max);
         assert!((c.majority.all - most).abs() < 1e-9, "{:?} {most}", c.majority);
         assert_eq!((c.oracle.all, c.label_and_action), (1.0, None));
+        let reading = c.probe_reading.as_ref().expect("a probe says what it reads the states as");
+        let read: usize = reading.read_as.iter().map(|r| r.as_label.iter().sum::<usize>()).sum();
+        assert_eq!(read, c.test_steps);
+        for r in &reading.read_as {
+            let b = c.by_label.iter().find(|b| b.what == r.label).unwrap();
+            assert_eq!(r.steps, b.steps, "{r:?}");
+        }
         let lines = c.table_lines();
+        assert!(lines.iter().any(|l| l.contains("ROC area")), "{lines:?}");
         assert!(lines[0].starts_with("label probe:") && !lines.iter().any(|l| l.starts_with("targets:")), "{lines:?}");
         let curve = round_line(&c.curve[0], PnetTarget::Label);
         assert!(

@@ -9,6 +9,8 @@
 //! - [`protocol`]: which models are trained (Qnet_im, Qnet_d, the reward-table
 //!   study, the penalty sweep) and the `quick` / `paper` profiles;
 //! - [`report`]: runs the protocol and writes `REPORT.md`, `results.json` and the figures;
+//! - [`frame_ceiling`]: the best a Pnet learns from the frames, its side run, and the label probe;
+//! - [`probe_reading`]: what a label probe's outputs rank and read the test states as;
 //! - [`plot`]: the bar and line charts of the report, drawn as PNGs without a font or plotting crate.
 //!
 //! The binary `hri-report` (in `src/bin`) parses arguments and calls [`report::run_report`].
@@ -21,6 +23,7 @@ pub mod frame_ceiling;
 pub mod live;
 pub mod nets;
 pub mod plot;
+pub mod probe_reading;
 pub mod protocol;
 pub mod report;
 pub mod test_set;
