@@ -199,6 +199,10 @@ pub struct FrameCeiling {
     /// the events, and in probes written before it was kept).
     #[serde(default)]
     pub probe_reading: Option<ProbeReading>,
+    /// The same, place by place (the presets' order): whether a label is
+    /// read where few people are in view and not where many are.
+    #[serde(default)]
+    pub probe_reading_by_place: Vec<(String, ProbeReading)>,
 }
 
 /// The oracle's figures over the test states of one label, pooled over the places.
@@ -436,13 +440,18 @@ pub fn measure(
         net.import_state(state, "the best round's weights")?;
     }
     let test_scored = score(&net, &test, settings.minibatch)?;
-    let probe_reading = match settings.target {
-        PnetTarget::Events => None,
-        PnetTarget::Label => {
-            let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
-            Some(ProbeReading::of(&predict(&net, &test, settings.minibatch)?, &known))
+    let (mut probe_reading, mut probe_reading_by_place) = (None, Vec::new());
+    if settings.target == PnetTarget::Label {
+        let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
+        let outputs = predict(&net, &test, settings.minibatch)?;
+        probe_reading = Some(ProbeReading::of(&outputs, &known));
+        // The test set holds each preset's steps in turn.
+        let per_place = test.len() / scenes.max(1);
+        for (k, scene) in preset_scenes()?.iter().enumerate() {
+            let part = k * per_place..((k + 1) * per_place).min(test.len());
+            probe_reading_by_place.push((scene.name.clone(), ProbeReading::of(&outputs[part.clone()], &known[part])));
         }
-    };
+    }
     // One part per action or label that the test set has.
     let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Option<Breakdown>> {
         let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
@@ -503,6 +512,7 @@ pub fn measure(
         label_and_action,
         by_label_ceilings: pool_by_label(&labels_by_place),
         probe_reading,
+        probe_reading_by_place,
     })
 }
 
@@ -628,6 +638,9 @@ impl FrameCeiling {
         }
         if let Some(reading) = &self.probe_reading {
             out.extend(reading.lines());
+        }
+        for (place, reading) in &self.probe_reading_by_place {
+            out.push(format!("{place}: {}", reading.summary()));
         }
         out
     }
@@ -781,6 +794,7 @@ mod tests {
             label_and_action: None,
             by_label_ceilings: vec![],
             probe_reading: None,
+            probe_reading_by_place: vec![],
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -887,8 +901,12 @@ mod tests {
             let b = c.by_label.iter().find(|b| b.what == r.label).unwrap();
             assert_eq!(r.steps, b.steps, "{r:?}");
         }
+        let by_place: usize =
+            c.probe_reading_by_place.iter().map(|(_, r)| r.read_as.iter().map(|x| x.steps).sum::<usize>()).sum();
+        assert_eq!((c.probe_reading_by_place.len(), by_place), (3, c.test_steps));
         let lines = c.table_lines();
         assert!(lines.iter().any(|l| l.contains("ROC area")), "{lines:?}");
+        assert!(lines.iter().any(|l| l.starts_with("reception: ROC area")), "{lines:?}");
         assert!(lines[0].starts_with("label probe:") && !lines.iter().any(|l| l.starts_with("targets:")), "{lines:?}");
         let curve = round_line(&c.curve[0], PnetTarget::Label);
         assert!(

@@ -90,6 +90,26 @@ impl ProbeReading {
     }
 }
 
+impl ProbeReading {
+    /// One line: each output's ROC area, and what each label's states are read as.
+    pub fn summary(&self) -> String {
+        let areas: Vec<String> = PROBE_OUTPUTS
+            .iter()
+            .zip(&self.auc)
+            .map(|(l, a)| format!("{} {}", l.short_name(), a.map_or("-".to_string(), |a| format!("{a:.3}"))))
+            .collect();
+        let reads: Vec<String> = self
+            .read_as
+            .iter()
+            .map(|r| {
+                let cells: Vec<String> = r.as_label.iter().map(|k| k.to_string()).collect();
+                format!("{} ({}) {}", r.label, r.steps, cells.join("/"))
+            })
+            .collect();
+        format!("ROC area {}; read as W/LTH/H/HS: {}", areas.join(", "), reads.join(", "))
+    }
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         0.0
@@ -156,5 +176,7 @@ mod tests {
         assert_eq!(read_label(&[0.6, 0.7, 0.9]), Handshake);
         let lines = r.lines();
         assert!(lines.iter().any(|l| l.starts_with("| H (2) | 2 | 0 | 0 | 0 |")), "{lines:?}");
+        let line = r.summary();
+        assert!(line.starts_with("ROC area HS 1.000, LTH 1.000, H 1.000;") && line.contains("H (2) 2/0/0/0"), "{line}");
     }
 }
