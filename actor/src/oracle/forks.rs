@@ -3,6 +3,7 @@
 //! The counts are all the oracle needs: every figure it prints is a
 //! function of them.
 
+use super::lone::LoneCase;
 use super::refusals::HandshakeCase;
 use crate::sim::evaluator::Busy;
 use crate::sim::hidden::step_world;
@@ -108,6 +109,9 @@ pub struct StateForks {
     /// In a W-labelled state of the simulated place, what keeps the people
     /// in view busy ([`super::waits`]).
     pub w_case: Option<Vec<Busy>>,
+    /// In a state of the simulated place in which one person alone counts
+    /// and stands beyond the near zone, their case ([`super::lone`]).
+    pub lone_case: Option<LoneCase>,
 }
 
 impl StateForks {
@@ -130,7 +134,7 @@ impl StateForks {
                 by_action[a.index()].halves[k % 2][code] += 1;
             }
         }
-        StateForks { label, taken, events, by_action, hs_case: None, w_case: None }
+        StateForks { label, taken, events, by_action, hs_case: None, w_case: None, lone_case: None }
     }
 
     pub fn of(&self, a: Action) -> &ActionForks {

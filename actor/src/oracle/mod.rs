@@ -19,6 +19,7 @@
 
 pub mod ceilings;
 pub mod forks;
+pub mod lone;
 pub mod objectives;
 pub mod refusals;
 pub mod table;
@@ -32,6 +33,7 @@ use ceilings::{EyeContactAfterLabel, LabelPredictability, Predictability};
 use forks::{ForkableWorld, StateForks};
 use hri_common::reward::{RewardMode, RewardTable, Rounding};
 use hri_common::{Action, State};
+use lone::{lone_case, LoneSplit};
 use objectives::ObjectivePolicy;
 use refusals::{HandshakeCase, HandshakeSplit};
 use serde::{Deserialize, Serialize};
@@ -81,6 +83,11 @@ pub struct SceneOracle {
     /// figures written before it was measured).
     #[serde(default)]
     pub wait_split: WaitSplit,
+    /// The states in which one person alone counts and stands beyond the
+    /// near zone, split by their gaze and activity (empty in figures
+    /// written before it was measured).
+    #[serde(default)]
+    pub lone_split: LoneSplit,
 }
 
 /// The objectives the command prints: the three tables of Table 4 under
@@ -110,6 +117,7 @@ pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateF
         let world = sim.world().clone();
         // What the state's own frames show, before the step draws the next.
         let w_case = if label == Action::Wait { wait_case(sim.frames()) } else { None };
+        let lone = lone_case(sim.frames());
         let outcome = sim.step(action);
         let state_seed = settings.seed.wrapping_mul(0x1000_0000_01b3) ^ i as u64;
         let mut forks = StateForks::measure(&world, Some(label), action, outcome.events, settings.forks, state_seed);
@@ -118,6 +126,7 @@ pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateF
             Action::Wait => forks.w_case = w_case,
             _ => {}
         }
+        forks.lone_case = lone;
         out.push(forks);
         if outcome.terminal && i + 1 < settings.steps {
             sim.reset();
@@ -155,6 +164,7 @@ pub fn analyse(scene: &str, states: &[StateForks], forks: usize, objectives: &[(
         labels: states.iter().map(|s| s.label.unwrap_or(Action::Wait)).collect(),
         by_label: LabelPredictability::of(states),
         wait_split: WaitSplit::of(states.iter().filter_map(|s| s.w_case.as_ref())),
+        lone_split: LoneSplit::of(states.iter().filter_map(|s| s.lone_case)),
     }
 }
 

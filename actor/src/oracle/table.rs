@@ -1,6 +1,7 @@
 //! The oracle's figures as lines for a person: one block per scene, then
 //! the calibration table across scenes with its targets.
 
+use super::lone::LoneCase;
 use super::targets::{check, check_handshake_ratio, GAP_OVER_MAJORITY_BEFORE};
 use super::SceneOracle;
 use hri_common::Action;
@@ -81,6 +82,19 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
             "  the {} states labelled W, by what the people in view do: {}",
             waits.labelled_w,
             rows.join("; ")
+        ));
+    }
+    let lone = &o.lone_split;
+    if lone.states > 0 {
+        let rows: Vec<String> =
+            lone.rows.iter().map(|(c, n)| format!("{} ({}) {n}", c.name(), c.label().short_name())).collect();
+        out.push(format!(
+            "  the {} states in which one person counts, standing beyond 1.5 m: {}; H in {:.0}% of them, {:.0}% with their gaze known, {:.0}% with what they do known",
+            lone.states,
+            rows.join(", "),
+            100.0 * lone.h_share(),
+            100.0 * lone.share(|c| c != LoneCase::FreeLooking),
+            100.0 * lone.share(|c| !matches!(c, LoneCase::Busy(_)))
         ));
     }
     out.push(format!(

@@ -74,22 +74,13 @@ impl WaitSplit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::camera::HeadPose;
     use crate::sim::person::{Activity, Facing, Intent};
     use crate::sim::world::World;
-
-    fn view(people: Vec<crate::sim::person::PersonPose>) -> Vec<FrameView> {
-        vec![FrameView { head: HeadPose::default(), light: 1.0, people }; 8]
-    }
 
     #[test]
     fn a_w_state_is_split_by_what_keeps_the_people_in_view_busy() {
         let mut world = World::new(crate::sim::SceneConfig::preset("reception").unwrap(), 1);
-        let mut at = |x: f32, y: f32, activity: Activity, facing: Facing| {
-            let mut p = world.new_person(x, y, Intent::Lingering, activity).pose();
-            p.facing = facing;
-            p
-        };
+        let mut at = |x: f32, y: f32, activity: Activity, facing: Facing| world.standing_pose(x, y, activity, facing);
         let talker = at(0.3, 3.0, Activity::Talking, Facing::Side);
         let phone = at(-0.3, 3.5, Activity::Phone, Facing::Down);
         let free = at(0.0, 4.0, Activity::Free, Facing::Side);
@@ -99,15 +90,15 @@ mod tests {
         let looking_talker = crate::sim::person::PersonPose { facing: Facing::Robot, ..talker };
         assert_eq!(wait_case(&[]), Some(vec![]));
         // Nobody counts who is behind the camera or beyond 6 m.
-        assert_eq!(wait_case(&view(vec![behind, far])), Some(vec![]));
-        assert_eq!(wait_case(&view(vec![talker])), Some(vec![Busy::Talking]));
+        assert_eq!(wait_case(&FrameView::still_state(vec![behind, far])), Some(vec![]));
+        assert_eq!(wait_case(&FrameView::still_state(vec![talker])), Some(vec![Busy::Talking]));
         assert_eq!(
-            wait_case(&view(vec![phone, talker, leaving])),
+            wait_case(&FrameView::still_state(vec![phone, talker, leaving])),
             Some(vec![Busy::Leaving, Busy::Phone, Busy::Talking])
         );
         // A free person, or a talker who looks at the robot, calls for an action.
-        assert_eq!(wait_case(&view(vec![talker, free])), None);
-        assert_eq!(wait_case(&view(vec![looking_talker])), None);
+        assert_eq!(wait_case(&FrameView::still_state(vec![talker, free])), None);
+        assert_eq!(wait_case(&FrameView::still_state(vec![looking_talker])), None);
 
         let cases = [vec![Busy::Talking], vec![], vec![Busy::Talking], vec![Busy::Phone, Busy::Talking]];
         let split = WaitSplit::of(&cases);

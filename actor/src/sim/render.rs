@@ -24,6 +24,15 @@ pub struct FrameView {
     pub people: Vec<PersonPose>,
 }
 
+impl FrameView {
+    /// A state's frames in which nothing moves: the head at rest, full
+    /// light, `people` as given in every frame (for tests).
+    #[cfg(test)]
+    pub fn still_state(people: Vec<PersonPose>) -> Vec<FrameView> {
+        vec![FrameView { head: HeadPose::default(), light: 1.0, people }; crate::sim::world::SECONDS_PER_STEP]
+    }
+}
+
 /// Gray value of the pupils: darker than any hair or clothes a person is drawn with.
 pub const EYE_SHADE: u8 = 10;
 /// Gray value of a smiling mouth.

@@ -501,6 +501,21 @@ impl World {
         }
     }
 
+    /// How a person lingering at (x, y), standing still with `activity`
+    /// and `facing`, is seen in one frame (for tests).
+    #[cfg(test)]
+    pub fn standing_pose(
+        &mut self,
+        x: f32,
+        y: f32,
+        activity: Activity,
+        facing: super::person::Facing,
+    ) -> super::person::PersonPose {
+        let mut p = self.new_person(x, y, Intent::Lingering, activity).pose();
+        (p.facing, p.stride) = (facing, None);
+        p
+    }
+
     /// A person at (x, y) with the given intent and activity, engagement drawn from the scene.
     pub fn new_person(&mut self, x: f32, y: f32, intent: Intent, activity: Activity) -> Person {
         let pc = &self.config.people;
