@@ -21,7 +21,7 @@
 
 use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
-use crate::probe_reading::ProbeReading;
+use crate::probe_reading::{ProbeReading, PROBE_OUTPUTS};
 use crate::test_set::{score_predictions, PnetAccuracy};
 use hri_actor::oracle::ceilings::{label_and_action_by_place, LabelPredictability, Predictability};
 use hri_actor::oracle::fork_scene;
@@ -53,8 +53,8 @@ pub enum TrainingSource {
     ReportData { steps_per_scene: usize },
 }
 
-/// What Pnet's three outputs are trained to say.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// What Pnet's three outputs are trained to say (also `hri-frame-ceiling --target`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PnetTarget {
     /// The next step's events (handshake, eye contact, smile): the ceiling.
@@ -72,11 +72,10 @@ impl PnetTarget {
     fn of(self, step: &Step) -> Events {
         match self {
             PnetTarget::Events => step.events,
-            PnetTarget::Label => Events {
-                handshake: step.label == Some(Action::Handshake),
-                eye_contact: step.label == Some(Action::LookTowardsHuman),
-                smile: step.label == Some(Action::WaveHand),
-            },
+            PnetTarget::Label => {
+                let [handshake, eye_contact, smile] = PROBE_OUTPUTS.map(|a| step.label == Some(a));
+                Events { handshake, eye_contact, smile }
+            }
         }
     }
 }
@@ -439,11 +438,13 @@ pub fn measure(
     if let Some(state) = &best {
         net.import_state(state, "the best round's weights")?;
     }
-    let test_scored = score(&net, &test, settings.minibatch)?;
+    // One pass of the best weights over the test set; every figure below reads it.
+    let outputs = predict(&net, &test, settings.minibatch)?;
+    let actual: Vec<Events> = test.iter().map(|t| t.events).collect();
+    let test_scored = score_predictions(&outputs, &actual)?;
     let (mut probe_reading, mut probe_reading_by_place) = (None, Vec::new());
     if settings.target == PnetTarget::Label {
         let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
-        let outputs = predict(&net, &test, settings.minibatch)?;
         probe_reading = Some(ProbeReading::of(&outputs, &known));
         // The test set holds each preset's steps in turn.
         let per_place = test.len() / scenes.max(1);
@@ -454,10 +455,11 @@ pub fn measure(
     }
     // One part per action or label that the test set has.
     let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Option<Breakdown>> {
-        let part: Vec<Transition> = test.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, t)| t.clone()).collect();
+        let part: Vec<usize> = (0..test.len()).filter(|&i| keep(i)).collect();
         Ok((!part.is_empty())
             .then(|| -> Result<Breakdown> {
-                let scored = score(&net, &part, settings.minibatch)?;
+                let (predicted, happened): (Vec<_>, Vec<_>) = part.iter().map(|&i| (outputs[i], actual[i])).unzip();
+                let scored = score_predictions(&predicted, &happened)?;
                 let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
                 Ok(Breakdown { what, steps: part.len(), accuracy: (&scored).into(), majority: Some(majority) })
             })

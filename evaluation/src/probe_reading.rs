@@ -88,9 +88,7 @@ impl ProbeReading {
         }
         out
     }
-}
 
-impl ProbeReading {
     /// One line: each output's ROC area, and what each label's states are read as.
     pub fn summary(&self) -> String {
         let areas: Vec<String> = PROBE_OUTPUTS

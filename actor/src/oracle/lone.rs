@@ -22,11 +22,11 @@ pub enum LoneCase {
 }
 
 impl LoneCase {
-    pub fn name(self) -> String {
+    pub fn name(self) -> &'static str {
         match self {
-            LoneCase::Free => "free, not looking".into(),
-            LoneCase::FreeLooking => "free, looking".into(),
-            LoneCase::Busy(b) => b.name().into(),
+            LoneCase::Free => "free, not looking",
+            LoneCase::FreeLooking => "free, looking",
+            LoneCase::Busy(b) => b.name(),
         }
     }
 

@@ -9,12 +9,6 @@ use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-enum Target {
-    Events,
-    Label,
-}
-
 /// Train the paper's Pnet supervised (Adam) on fresh random-policy steps of
 /// the three presets until a held-out validation set stops improving, then
 /// score it on the report's test set.
@@ -55,8 +49,8 @@ struct Cli {
     /// What Pnet learns to predict: the next step's events (the ceiling), or
     /// `label`, the evaluators' label of the state (a probe of whether the
     /// net reads the situation from the frames; fresh steps only)
-    #[arg(long, value_enum, default_value_t = Target::Events)]
-    target: Target,
+    #[arg(long, value_enum, default_value_t = PnetTarget::Events)]
+    target: PnetTarget,
     /// Tensor library: candle or tch (a build with `--features tch`).
     #[arg(long, default_value = "candle")]
     backend: String,
@@ -82,7 +76,7 @@ fn run(cli: Cli) -> Result<()> {
     if cli.minibatch == 0 || cli.round_steps < cli.minibatch || cli.patience == 0 {
         anyhow::bail!("--minibatch and --patience must be at least 1 and --round-steps at least one minibatch");
     }
-    if cli.target == Target::Label && cli.report_data.is_some() {
+    if cli.target == PnetTarget::Label && cli.report_data.is_some() {
         anyhow::bail!("--target label trains on fresh steps only: leave out --report-data");
     }
     if cli.report_data == Some(0) {
@@ -100,10 +94,7 @@ fn run(cli: Cli) -> Result<()> {
         source: cli
             .report_data
             .map_or(TrainingSource::Fresh, |steps_per_scene| TrainingSource::ReportData { steps_per_scene }),
-        target: match cli.target {
-            Target::Events => PnetTarget::Events,
-            Target::Label => PnetTarget::Label,
-        },
+        target: cli.target,
         ..CeilingSettings::default()
     };
     settings.adam.lr = cli.lr;
