@@ -23,7 +23,7 @@ use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
 use crate::probe_reading::{ProbeReading, PROBE_OUTPUTS};
 use crate::test_set::{score_predictions, PnetAccuracy};
-use hri_actor::oracle::ceilings::{label_and_action_by_place, LabelPredictability, Predictability};
+use hri_actor::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
 use hri_actor::oracle::fork_scene;
 use hri_actor::oracle::OracleSettings;
 use hri_actor::policy::RandomPolicy;
@@ -222,21 +222,15 @@ fn pool_by_label(places: &[Vec<LabelPredictability>]) -> Vec<LabelCeiling> {
                 places.iter().flat_map(|p| p.iter().filter(|l| l.label == label)).collect();
             let states: usize = parts.iter().map(|l| l.states).sum();
             (states > 0).then(|| {
-                let mean = |f: &dyn Fn(&LabelPredictability) -> [f64; 4]| {
-                    let mut v = [0.0; 4];
-                    for l in &parts {
-                        for (acc, x) in v.iter_mut().zip(f(l)) {
-                            *acc += l.states as f64 * x / states as f64;
-                        }
-                    }
-                    EventAccuracy { all: v[0], events: [v[1], v[2], v[3]] }
+                let pooled = |figure: fn(&LabelPredictability) -> Accuracy| {
+                    let weighted: Vec<(usize, Accuracy)> = parts.iter().map(|l| (l.states, figure(l))).collect();
+                    EventAccuracy::from(&weighted_by_states(&weighted))
                 };
-                let row = |a: &hri_actor::oracle::ceilings::Accuracy| [a.all, a.events[0], a.events[1], a.events[2]];
                 LabelCeiling {
                     what: label.short_name().to_string(),
                     states,
-                    oracle: mean(&|l| row(&l.best)),
-                    label_and_action: mean(&|l| row(&l.label_and_action)),
+                    oracle: pooled(|l| l.best),
+                    label_and_action: pooled(|l| l.label_and_action),
                 }
             })
         })
@@ -338,6 +332,12 @@ fn predict(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Resul
         predicted.extend(backend.pnet_predict(&backend.upload(&refs)?)?);
     }
     Ok(predicted)
+}
+
+impl From<&Accuracy> for EventAccuracy {
+    fn from(a: &Accuracy) -> EventAccuracy {
+        EventAccuracy { all: a.all, events: a.events }
+    }
 }
 
 impl From<&PnetAccuracy> for EventAccuracy {
@@ -491,11 +491,8 @@ pub fn measure(
         forked.extend(states);
     }
     let (oracle, label_and_action) = if settings.target == PnetTarget::Events {
-        let (p, told) = (Predictability::of(&forked), label_and_action_by_place(&places));
-        (
-            EventAccuracy { all: p.best.all, events: p.best.events },
-            Some(EventAccuracy { all: told.all, events: told.events }),
-        )
+        let (p, told) = (Predictability::of(&forked), weighted_by_states(&places));
+        (EventAccuracy::from(&p.best), Some(EventAccuracy::from(&told)))
     } else {
         (EventAccuracy { all: 1.0, events: [1.0; NUM_EVENTS] }, None)
     };
@@ -775,6 +772,27 @@ mod tests {
             sorted.dedup();
             assert_eq!(sorted.len(), ours.len(), "every round and preset has its own seed");
         }
+    }
+
+    #[test]
+    fn a_label_pooled_over_places_weighs_each_place_by_its_states() {
+        let acc = |all: f64, e: f64| Accuracy { all, events: [e; NUM_EVENTS] };
+        let part = |label, states, best, told| LabelPredictability { label, states, best, label_and_action: told };
+        let places = vec![
+            vec![
+                part(Action::Wait, 30, acc(0.9, 1.0), acc(0.6, 0.8)),
+                part(Action::Handshake, 10, acc(1.0, 1.0), acc(1.0, 1.0)),
+            ],
+            vec![part(Action::Wait, 10, acc(0.5, 0.6), acc(0.2, 0.4))],
+        ];
+        let pooled = pool_by_label(&places);
+        assert_eq!(pooled.iter().map(|l| (l.what.as_str(), l.states)).collect::<Vec<_>>(), [("W", 40), ("HS", 10)]);
+        // 30 states at 0.9 and 10 at 0.5, so 0.8; not the places' plain mean 0.7.
+        assert!((pooled[0].oracle.all - 0.8).abs() < 1e-12);
+        assert!((pooled[0].oracle.events[1] - 0.9).abs() < 1e-12);
+        assert!((pooled[0].label_and_action.all - 0.5).abs() < 1e-12);
+        assert!((pooled[0].label_and_action.events[2] - 0.7).abs() < 1e-12);
+        assert_eq!(pooled[1].oracle, EventAccuracy { all: 1.0, events: [1.0; NUM_EVENTS] });
     }
 
     #[test]

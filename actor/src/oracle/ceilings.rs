@@ -35,7 +35,7 @@ pub struct Predictability {
     /// is a ceiling of what is observable, coarse as the four labels are: a
     /// Pnet that reads the label off the frames reaches it, and one that
     /// reads more can pass it. Cross-fitted as `best`. Over several places,
-    /// take it per place ([`label_and_action_by_place`]): the background
+    /// take it per place and weigh the places ([`weighted_by_states`]): the background
     /// shows which place it is. (Zero in figures written before it was measured.)
     #[serde(default)]
     pub label_and_action: Accuracy,
@@ -110,12 +110,13 @@ impl LabelPredictability {
     }
 }
 
-/// [`Predictability::label_and_action`] of each place, `(states, figure)`,
-/// averaged over the places' states: one predictor per place.
-pub fn label_and_action_by_place(places: &[(usize, Accuracy)]) -> Accuracy {
-    let n = places.iter().map(|(k, _)| *k).sum::<usize>().max(1) as f64;
+/// The mean of figures over parts of a run, each `(states, figure)` weighted
+/// by its states: [`Predictability::label_and_action`] over several places
+/// (one predictor per place), or one label's figures pooled over places.
+pub fn weighted_by_states(parts: &[(usize, Accuracy)]) -> Accuracy {
+    let n = parts.iter().map(|(k, _)| *k).sum::<usize>().max(1) as f64;
     let mut out = Accuracy::default();
-    for (k, a) in places {
+    for (k, a) in parts {
         let w = *k as f64 / n;
         out.all += w * a.all;
         for j in 0..NUM_EVENTS {

@@ -374,7 +374,7 @@ fn table1(md: &mut String, r: &ReportResults) {
         r.oracle.as_ref().map_or("-".to_string(), |o| {
             // One predictor per place, as the frames show which place it is.
             let places: Vec<_> = o.scenes.iter().map(|s| (s.states, s.predictability.label_and_action)).collect();
-            let l = hri_actor::oracle::ceilings::label_and_action_by_place(&places);
+            let l = hri_actor::oracle::ceilings::weighted_by_states(&places);
             if l.all == 0.0 {
                 return "-".to_string();
             }
