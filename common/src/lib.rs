@@ -10,7 +10,7 @@
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
 //! - [`durable`]: the one atomic, durable file write every saved state goes through.
 //! - [`fleet`]: the fleet's key space, wire format and messages (no sockets).
-//! - [`telemetry`]: the `tracing` set-up every binary uses.
+//! - [`telemetry`]: the `tracing` set-up and the `main` every command-line binary uses.
 
 pub mod confusion;
 pub mod dataset;

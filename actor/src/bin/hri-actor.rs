@@ -222,14 +222,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    hri_common::telemetry::init_tracing();
-    match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(err) => {
-            eprintln!("error: {err:#}");
-            ExitCode::FAILURE
-        }
-    }
+    hri_common::telemetry::run_binary(|| run(Cli::parse()))
 }
 
 fn run(cli: Cli) -> Result<()> {

@@ -59,14 +59,7 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    hri_common::telemetry::init_tracing();
-    match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    hri_common::telemetry::run_binary(|| run(Cli::parse()))
 }
 
 fn run(cli: Cli) -> Result<()> {
