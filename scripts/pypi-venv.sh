@@ -2,8 +2,9 @@
 # created on the first run and found at once on the next. Nothing is
 # downloaded from anywhere but PyPI.
 #
-# The caller sets VENV, PACKAGE and VERSION, defines `installed` (true when
-# $VENV holds $PACKAGE at $VERSION), and calls
+# The caller sets VENV, PACKAGE and VERSION (and ONLY_BINARY=yes for the
+# wheel or nothing, never a build from source), defines `installed` (true
+# when $VENV holds $PACKAGE at $VERSION), and calls
 #   pypi_venv ENV_LINE NOTE "$@"
 # With --env it prints ENV_LINE for `eval` (or a line that fails, saying
 # what to run) and exits; otherwise it creates the venv when it must
@@ -25,6 +26,8 @@ pypi_venv() {
   echo "creating $VENV with $PACKAGE==$VERSION from PyPI${note:+ ($note)}" >&2
   rm -rf "$VENV"
   python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir "$PACKAGE==$VERSION"
+  local pip=("$VENV/bin/pip" install --quiet --disable-pip-version-check --no-cache-dir)
+  [ "${ONLY_BINARY:-}" = yes ] && pip+=(--only-binary :all:)
+  "${pip[@]}" "$PACKAGE==$VERSION"
   installed || { echo "$PACKAGE $VERSION did not install into $VENV" >&2; exit 1; }
 }
