@@ -8,7 +8,7 @@
 //! - `Cargo.toml`, `[workspace.dependencies]`: `zenoh = { version = ... }`
 //! - `Cargo.lock`: the `zenoh` package (what is actually built)
 //! - `robot/python/pyproject.toml`: the `eclipse-zenoh==...` pin
-//! - `scripts/setup-python-zenoh.sh`: `ZENOH_VERSION="..."`
+//! - `scripts/setup-python-zenoh.sh`: `VERSION="..."` (the venv routine's package version)
 //! - `vendor/zenoh-link-tls/Cargo.toml`: the patched crate's own version
 //!
 //! The files are read as text with plain string handling (no TOML parser).
@@ -93,9 +93,9 @@ fn python_pins(pyproject: &str) -> Vec<String> {
         .collect()
 }
 
-/// `ZENOH_VERSION="X"` in the setup script.
+/// `VERSION="X"` in the setup script.
 fn script_version(script: &str) -> Option<String> {
-    script.lines().find_map(|l| first_quoted(l.trim().strip_prefix("ZENOH_VERSION=")?).map(str::to_string))
+    script.lines().find_map(|l| first_quoted(l.trim().strip_prefix("VERSION=")?).map(str::to_string))
 }
 
 /// `[package]`'s `version = "X"` in a crate's Cargo.toml.
@@ -115,7 +115,7 @@ fn found(cargo_toml: &str, cargo_lock: &str, pyproject: &str, script: &str, vend
         ),
         (format!("{CARGO_LOCK} (package zenoh)"), lock_versions(cargo_lock, "zenoh")),
         (format!("{PYPROJECT} (eclipse-zenoh==)"), python_pins(pyproject)),
-        (format!("{SETUP_SCRIPT} (ZENOH_VERSION)"), script_version(script).into_iter().collect()),
+        (format!("{SETUP_SCRIPT} (VERSION)"), script_version(script).into_iter().collect()),
         (format!("{VENDORED_TLS} ([package] version)"), package_version(vendored_tls).into_iter().collect()),
     ]
 }
@@ -196,7 +196,8 @@ dependencies = ["numpy>=1.24", "opencv-python-headless==4.14.0.94", "eclipse-zen
 
 const SCRIPT_TEXT: &str = r#"set -euo pipefail
 VENV="${HRI_ZENOH_VENV:-$HOME/.cache/hri-fleet/zenoh-venv}"
-ZENOH_VERSION="1.10.2"
+PACKAGE="eclipse-zenoh"
+VERSION="1.10.2"
 "#;
 
 const VENDORED_TEXT: &str = r#"[package]
@@ -255,9 +256,9 @@ fn a_different_version_in_any_one_file_fails_naming_that_file_and_version() {
 #[test]
 fn a_missing_or_second_version_fails_too() {
     let mut t = texts();
-    t[3] = t[3].replace("ZENOH_VERSION=", "ZENOH_RELEASE=");
+    t[3] = t[3].replace("VERSION=", "RELEASE=");
     let message = one_version(&found_in(&t)).unwrap_err();
-    assert!(message.contains(&format!("{SETUP_SCRIPT} (ZENOH_VERSION): no version found")), "{message}");
+    assert!(message.contains(&format!("{SETUP_SCRIPT} (VERSION): no version found")), "{message}");
 
     let mut t = texts();
     t[1].push_str("\n[[package]]\nname = \"zenoh\"\nversion = \"1.11.0\"\n");
