@@ -1,6 +1,7 @@
 //! The report's figures: the plots (PNG) and contact sheets of Qnet_im's
 //! right and wrong decisions on the test set (the paper's Figs. 6-10).
 
+use super::paper_values;
 use super::results::{mean_sd, MeanSd, ReportResults};
 use crate::error::{io, EvalError, Result};
 use crate::plot::{BarChart, BarSeries, Canvas, LineChart, LineSeries};
@@ -195,11 +196,25 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
         }],
         range: None,
     };
+    // The levels Table 1 reads Pnet against, drawn flat over the episodes where they are known.
+    let episodes = r.profile.episodes as f64;
+    let level = |name: &str, value: f64| LineSeries {
+        name: name.into(),
+        points: vec![(1.0, value), (episodes, value)],
+        dashed: true,
+    };
+    let mut levels = vec![level("the paper's Pnet", paper_values::PNET_ACCURACY[0] / 100.0)];
+    if let Some(c) = &r.frame_ceiling {
+        levels.push(level("frame ceiling", c.test.all));
+    }
+    if let Some(o) = &r.oracle {
+        levels.push(level("hidden oracle", o.pooled.predictability.best.all));
+    }
     let accuracy = LineChart {
         title: "Pnet: all three events right, per episode".into(),
         x_label: "episode".into(),
         y_label: "accuracy".into(),
-        series: vec![
+        series: [
             LineSeries {
                 name: "replayed (training)".into(),
                 points: per_episode(&|m, e| m.history.get(e).and_then(|h| h.pnet_accuracy_all).map(f64::from)),
@@ -215,14 +230,17 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
                 points: per_episode(&|m, e| m.pnet_test_per_episode.get(e).map(|a| a.majority_all)),
                 dashed: true,
             },
-        ],
+        ]
+        .into_iter()
+        .chain(levels)
+        .collect(),
         range: Some((0.0, 1.0)),
     };
     write(
         out,
         "pnet-per-episode.png",
         &Canvas::stack(&[loss.render(), accuracy.render()]),
-        "Pnet's training loss, and its accuracy (all three events right) on the replayed minibuffers and on the test set, after each episode; dashed: always guessing the test set's most common outcome.",
+        "Pnet's training loss, and its accuracy (all three events right) on the replayed minibuffers and on the test set, after each episode; dashed: always guessing the test set's most common outcome, and the levels of Table 1 (the paper's Pnet; the frame ceiling and the hidden oracle where the report has them).",
         &mut figs.plots,
     )?;
 
