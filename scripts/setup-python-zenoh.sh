@@ -22,4 +22,4 @@ installed() {
 
 source "$(dirname "$0")/pypi-venv.sh"
 pypi_venv "export HRI_ZENOH_PYTHON=\"$VENV/bin/python\"" "" "$@"
-"$VENV/bin/python" -c "import zenoh, importlib.metadata as m; print('eclipse-zenoh', m.version('eclipse-zenoh'))" >&2
+"$VENV/bin/python" -c "import zenoh, importlib.metadata as m; print('eclipse-zenoh', m.version('$PACKAGE'))" >&2
