@@ -2,9 +2,8 @@
 //! Qnet's fused streams.
 
 use hri_common::model::greedy::{greedy_action, GreedyMode};
-use hri_common::model::input::frames_tensor;
 use hri_common::model::weights::{decode_weights, load_weights, TensorMap, WeightsMeta};
-use hri_common::model::{DualQnet, Modality, ModelError, NetKind, NetParams, Stream, TrunkDims};
+use hri_common::model::{DualQnet, ModelError, NetKind, NetParams, TrunkDims};
 use hri_common::{Action, State, NUM_ACTIONS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -98,11 +97,6 @@ impl QnetPolicy {
     pub fn frame_size(&self) -> usize {
         self.qnet.dims().frame_size
     }
-
-    fn q(&self, stream: Stream, state: &State, m: Modality) -> Result<[f32; NUM_ACTIONS], ModelError> {
-        let v = self.qnet.q_values(stream, &frames_tensor(&[state], m)?)?.flatten_all()?.to_vec1::<f32>()?;
-        Ok([v[0], v[1], v[2], v[3]])
-    }
 }
 
 /// Decodes and checks Qnet weights (names, shapes, finite values) and builds the net.
@@ -129,8 +123,7 @@ impl Policy for QnetPolicy {
             let action = Action::from_index(self.rng.random_range(0..NUM_ACTIONS)).expect("index < 4");
             return Ok(Choice { action, greedy: false, epsilon: self.epsilon, version: self.version });
         }
-        let gray = self.q(Stream::Gray, state, Modality::Gray)?;
-        let depth = self.q(Stream::Depth, state, Modality::Depth)?;
+        let (gray, depth) = self.qnet.q_values_of(state)?;
         let action = greedy_action(self.mode, gray, depth, &mut self.rng);
         Ok(Choice { action, greedy: true, epsilon: self.epsilon, version: self.version })
     }

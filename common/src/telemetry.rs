@@ -14,12 +14,14 @@ pub fn init_tracing() {
         .init();
 }
 
-/// The whole `main` of a command-line binary: tracing installed, then `run`;
+/// The whole `main` of a command-line binary: tracing installed, candle's
+/// element-wise pool kept to one thread ([`crate::model::threads`]), then `run`;
 /// an error is printed on one line to stderr with its chain of causes
 /// (`{:#}`, as `anyhow` writes it) and the process exits with failure,
 /// rather than Rust's default debug dump of the error.
 pub fn run_binary<E: Display>(run: impl FnOnce() -> Result<(), E>) -> ExitCode {
     init_tracing();
+    crate::model::threads::one_elementwise_thread();
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

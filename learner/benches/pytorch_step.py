@@ -28,6 +28,15 @@ report the candle/PyTorch ratio. It mirrors the Rust side exactly:
   --minibatches timed ones; then the fused greedy action for one state at
   batch 1 (10 warm-up runs, --inference-runs timed), p50/p99 latency; peak RSS.
 
+* --episode: a whole learning phase as the paper schedules it, the plain
+  loop: --replays minibuffers (10) of --minibuffer (2000) transitions drawn
+  without replacement from a memory of --memory transitions (by default the
+  paper report's 13,938 steps per 10 minibuffers, scaled with --replays),
+  each walked shuffled in minibatches of 25, every minibatch the step above
+  (its target net evaluated on the minibatch's own next states). The states
+  cycle through --distinct-states (1000) random ones, as in the Rust bench.
+  One warm-up minibatch, then the timed phase, sampling included.
+
 Run (from the repository root):
 
     /root/.cache/hri/torch-venv/bin/python learner/benches/pytorch_step.py --frame-size 198
@@ -151,9 +160,10 @@ class CentredRmsprop:
             p.grad = None
 
 
-def to_frames(u8: np.ndarray, memory_format) -> torch.Tensor:
-    """u8 [B, 8, S, S] -> f32 in [0, 1], as the Rust frames_tensor does."""
-    x = torch.from_numpy(u8).to(torch.float32).mul_(1.0 / 255.0)
+def to_frames(u8, memory_format) -> torch.Tensor:
+    """u8 [B, 8, S, S] (numpy or torch) -> f32 in [0, 1], as the Rust frames_tensor does."""
+    x = u8 if isinstance(u8, torch.Tensor) else torch.from_numpy(u8)
+    x = x.to(torch.float32).mul_(1.0 / 255.0)
     return x.contiguous(memory_format=memory_format)
 
 
@@ -219,6 +229,11 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--channels-last", action="store_true",
                     help="run nets and inputs in torch.channels_last memory format")
+    ap.add_argument("--episode", action="store_true", help="time a whole learning phase (see above)")
+    ap.add_argument("--replays", type=int, default=10)
+    ap.add_argument("--minibuffer", type=int, default=2000)
+    ap.add_argument("--memory", type=int, default=0, help="transitions in memory (0: the report's ratio)")
+    ap.add_argument("--distinct-states", type=int, default=1000)
     args = ap.parse_args()
 
     torch.set_num_threads(args.threads)
@@ -261,6 +276,9 @@ def main():
         }
 
     nets, opts = (pnet, qnet, target), (pnet_opt, rms)
+    if args.episode:
+        run_episode(args, nets, opts, memory_format, size)
+        return
 
     # Warm-up: 2 minibatches (allocator, thread pool, page faults).
     for k in range(min(2, args.minibatches)):
@@ -294,6 +312,48 @@ def main():
     print(f"minibatch          {BATCH}, {args.minibatches} minibatches")
     print(f"training           {transitions / secs:.1f} transitions/s ({transitions} transitions in {secs:.2f} s)")
     print(f"inference (fused)  p50 {pct(0.5):.2f} ms, p99 {pct(0.99):.2f} ms over {args.inference_runs} runs")
+    print(f"peak RSS           {peak_mib:.0f} MiB")
+
+
+def run_episode(args, nets, opts, memory_format, size):
+    """The plain loop of one learning phase over a memory of shared frames."""
+    replays, minibuffer = args.replays, args.minibuffer
+    length = args.memory or round(replays * minibuffer * 13938 / 20000)
+    k = min(args.distinct_states, length)
+    rng = np.random.default_rng(1)
+    # The frames stay u8 torch tensors, gathered per minibatch with
+    # index_select: one copy of the u8 bytes, then one conversion to f32.
+    gray = torch.from_numpy(rng.integers(0, 256, size=(k, FRAMES, size, size), dtype=np.uint8))
+    depth = torch.from_numpy(rng.integers(0, 256, size=(k, FRAMES, size, size), dtype=np.uint8))
+    actions = rng.integers(0, NUM_ACTIONS, size=997, dtype=np.int64)
+    i = np.arange(length)
+    events_all = np.stack([i % 7 == 0, i % 2 == 0, i % 3 == 0], 1).astype(np.float32)
+
+    def minibatch(idx):
+        now, nxt = torch.from_numpy(idx % k), torch.from_numpy((idx + 1) % k)
+        return {
+            "s_gray": gray.index_select(0, now), "s_depth": depth.index_select(0, now),
+            "s1_gray": gray.index_select(0, nxt), "s1_depth": depth.index_select(0, nxt),
+            "action": actions[idx % 997], "events": events_all[idx], "terminal": idx == length - 1,
+        }
+
+    train_step(nets, opts, minibatch(np.arange(BATCH)), memory_format)  # warm-up
+    started = time.perf_counter()
+    transitions = 0
+    for _ in range(replays):
+        buffer = np.sort(rng.choice(length, size=min(minibuffer, length), replace=False))
+        rng.shuffle(buffer)
+        for c in range(0, len(buffer), BATCH):
+            idx = buffer[c:c + BATCH]
+            train_step(nets, opts, minibatch(idx), memory_format)
+            transitions += len(idx)
+    secs = time.perf_counter() - started
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    layout = ", channels_last" if args.channels_last else ""
+    print(f"backend            pytorch {torch.__version__} (threads {torch.get_num_threads()}{layout}), plain loop")
+    print(f"frame size         {size}")
+    print(f"episode            {replays} minibuffers of {minibuffer} from {length} transitions ({k} distinct states)")
+    print(f"training           {transitions / secs:.1f} transitions/s ({transitions} transitions in {secs:.2f} s)")
     print(f"peak RSS           {peak_mib:.0f} MiB")
 
 

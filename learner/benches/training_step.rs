@@ -3,20 +3,29 @@
 //! ```text
 //! cargo bench -p hri-learner --bench training_step -- [--frame-size 198] [--minibatches 40] [--inference-runs 200] [--backend candle|tch] [--device cpu|cuda]
 //! cargo bench -p hri-learner --features tch --bench training_step -- --backend tch   # libtorch (README: "The libtorch backend")
+//! cargo bench -p hri-learner --bench training_step -- --episode [--replays 10] [--memory N] [--plain-targets]
 //! ```
 //!
 //! Prints: transitions per second through the full learning-phase step
 //! (Pnet SGD step + Pnet rewards + target max-Q and RMSprop step for both Qnet
-//! streams, minibatch 25), the fused-Qnet greedy action's latency at batch 1
-//! (median and p99), and the process's peak resident memory. The PyTorch script
+//! streams, minibatch 25), where the phase's time went part by part, the
+//! fused-Qnet greedy action's latency at batch 1 (median and p99), and the
+//! process's peak resident memory. The PyTorch script
 //! `learner/benches/pytorch_step.py` does the same step for the ratio.
+//!
+//! `--episode` runs a learning phase as the paper schedules it: `--replays`
+//! minibuffers (10) of 2,000 drawn from a memory of `--memory` transitions, by
+//! default as many as the paper report's 13,938 steps are for 10 minibuffers
+//! (20,000 draws: each transition drawn 1.43 times), scaled with the replays.
+//! The memory's states share `--distinct-states` (1,000) random frames, so it
+//! fits in memory; what a forward pass costs does not depend on the pixels.
+//! `--plain-targets` evaluates the target nets on every minibatch's next
+//! states, as the plain loop (and the PyTorch twin) does.
 
 use hri_common::model::greedy::{greedy_action, GreedyMode};
-use hri_common::model::input::frames_tensor;
-use hri_common::model::{Modality, Stream};
 use hri_common::{Action, Events, State, Step};
 use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
-use hri_learner::replay_memory::InMemoryReplay;
+use hri_learner::replay_memory::{InMemoryReplay, ReplayMemory, StepKey, Transition};
 use hri_learner::trainer::Trainer;
 use hri_learner::TrainConfig;
 use rand::{Rng, SeedableRng};
@@ -50,6 +59,38 @@ fn peak_rss_mib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// A replay memory of `len` transitions (one episode, the last terminal) whose
+/// states cycle through a few distinct ones: the paper's memory size without
+/// its 8.7 GB of frames.
+struct SharedFramesMemory {
+    states: Vec<std::sync::Arc<State>>,
+    actions: Vec<Action>,
+    len: usize,
+}
+
+impl ReplayMemory for SharedFramesMemory {
+    fn sampleable(&self) -> usize {
+        self.len
+    }
+
+    fn sample_minibuffer(&self, n: usize, rng: &mut dyn rand::RngCore) -> hri_learner::Result<Vec<Transition>> {
+        let mut picked = rand::seq::index::sample(rng, self.len, n.min(self.len)).into_vec();
+        picked.sort_unstable();
+        let k = self.states.len();
+        Ok(picked
+            .into_iter()
+            .map(|i| Transition {
+                key: StepKey { stream: 0, episode: 0, index: i as u32 },
+                state: self.states[i % k].clone(),
+                action: self.actions[i % self.actions.len()],
+                events: Events { handshake: i % 7 == 0, eye_contact: i % 2 == 0, smile: i % 3 == 0 },
+                terminal: i + 1 == self.len,
+                next_state: (i + 1 < self.len).then(|| self.states[(i + 1) % k].clone()),
+            })
+            .collect())
+    }
+}
+
 fn random_state(size: usize, rng: &mut impl Rng) -> State {
     let mut s = State::blank(size);
     rng.fill(s.gray.as_mut_slice());
@@ -58,6 +99,8 @@ fn random_state(size: usize, rng: &mut impl Rng) -> State {
 }
 
 fn main() {
+    // As every binary of the fleet does (hri_common::telemetry::run_binary).
+    hri_common::model::threads::one_elementwise_thread();
     let frame_size = arg("--frame-size", 198);
     let minibatches = arg("--minibatches", 40);
     let runs = arg("--inference-runs", 200);
@@ -65,7 +108,9 @@ fn main() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
 
     // Enough distinct steps that every minibatch has fresh states and successors.
-    let n_steps = batch * minibatches + 1;
+    let episode_mode = std::env::args().any(|a| a == "--episode");
+    let plain_targets = std::env::args().any(|a| a == "--plain-targets");
+    let n_steps = if episode_mode { 0 } else { batch * minibatches + 1 };
     let steps: Vec<Step> = (0..n_steps)
         .map(|i| Step {
             episode: 0,
@@ -77,28 +122,50 @@ fn main() {
             label: None,
         })
         .collect();
-    let memory = InMemoryReplay::from_steps(steps).unwrap();
-    let config = TrainConfig {
-        frame_size,
-        replays_per_episode: 1,
-        minibuffer_size: batch * minibatches,
-        minibatch_size: batch,
-        ..TrainConfig::default()
+    let (memory, config): (Box<dyn ReplayMemory>, TrainConfig) = if episode_mode {
+        let replays = arg("--replays", 10);
+        let minibuffer = arg("--minibuffer", 2000);
+        // The paper report's training data: 13,938 steps for 10 minibuffers of 2,000.
+        let default_memory = (replays * minibuffer) as f64 * 13_938.0 / 20_000.0;
+        let len = arg("--memory", default_memory.round() as usize);
+        let distinct = arg("--distinct-states", 1000).min(len);
+        let states = (0..distinct).map(|_| std::sync::Arc::new(random_state(frame_size, &mut rng))).collect();
+        let actions = (0..997).map(|_| Action::from_index(rng.random_range(0..4)).unwrap()).collect();
+        let config = TrainConfig {
+            frame_size,
+            replays_per_episode: replays,
+            minibuffer_size: minibuffer,
+            minibatch_size: batch,
+            ..TrainConfig::default()
+        };
+        println!("episode            {replays} minibuffers of {minibuffer} from {len} transitions ({distinct} distinct states)");
+        (Box::new(SharedFramesMemory { states, actions, len }), config)
+    } else {
+        let config = TrainConfig {
+            frame_size,
+            replays_per_episode: 1,
+            minibuffer_size: batch * minibatches,
+            minibatch_size: batch,
+            ..TrainConfig::default()
+        };
+        (Box::new(InMemoryReplay::from_steps(steps).unwrap()), config)
     };
+    let memory = memory.as_ref();
     let choice = BackendChoice {
         kind: arg_str("--backend", "candle").parse().unwrap_or_else(|e| panic!("{e}")),
         device: arg_str("--device", "cpu"),
     };
     let backend = AnyBackend::new(&choice, frame_size, 0).unwrap_or_else(|e| panic!("{e}"));
     let mut trainer = Trainer::new(backend, config.clone()).unwrap();
+    trainer.use_plain_targets(plain_targets);
     // Warm-up: one short episode (allocations, thread pool, page faults).
-    let warm = TrainConfig { minibuffer_size: batch * 2, ..config.clone() };
+    let warm = TrainConfig { replays_per_episode: 1, minibuffer_size: batch * 2, ..config.clone() };
     let mut warm_trainer = Trainer::new(AnyBackend::new(&choice, frame_size, 0).unwrap(), warm).unwrap();
-    warm_trainer.learning_phase(&memory).unwrap();
+    warm_trainer.learning_phase(memory).unwrap();
     drop(warm_trainer);
 
     let started = Instant::now();
-    let stats = trainer.learning_phase(&memory).unwrap();
+    let stats = trainer.learning_phase(memory).unwrap();
     let secs = started.elapsed().as_secs_f64();
     let tps = stats.transitions as f64 / secs;
 
@@ -106,14 +173,8 @@ fn main() {
     let mut q_of: Box<QOf> = match trainer.backend() {
         AnyBackend::Candle(c) => {
             let qnet = c.qnet().clone();
-            Box::new(move |state| {
-                let g = frames_tensor(&[state], Modality::Gray).unwrap();
-                let d = frames_tensor(&[state], Modality::Depth).unwrap();
-                let qg = qnet.q_values(Stream::Gray, &g).unwrap().to_vec2::<f32>().unwrap();
-                let qd = qnet.q_values(Stream::Depth, &d).unwrap().to_vec2::<f32>().unwrap();
-                let q = |v: &Vec<f32>| [v[0], v[1], v[2], v[3]];
-                (q(&qg[0]), q(&qd[0]))
-            })
+            // The actor's own call (hri-actor's policy makes the same one).
+            Box::new(move |state| qnet.q_values_of(state).unwrap())
         }
         #[cfg(feature = "tch")]
         AnyBackend::Tch(t) => Box::new(move |state| t.q_values_of(state).unwrap()),
@@ -134,9 +195,18 @@ fn main() {
     let name = trainer.backend().name();
     let detail = if name == "candle-cpu" { " (im2col + gemm)" } else { "" };
     println!("backend            {name}{detail}, threads {}", rayon::current_num_threads());
+    println!(
+        "gemm kernels       {} (what gemm's runtime dispatch picks for candle)",
+        hri_common::model::conv::gemm_kernels()
+    );
+    println!(
+        "targets            {}",
+        if plain_targets { "plain: every minibatch's next states" } else { "once per transition and phase" }
+    );
     println!("frame size         {frame_size}");
     println!("minibatch          {batch}, {} minibatches", stats.minibatches);
     println!("training           {:.1} transitions/s ({} transitions in {:.2} s)", tps, stats.transitions, secs);
+    print!("{}", trainer.last_profile().table());
     println!("inference (fused)  p50 {:.2} ms, p99 {:.2} ms over {runs} runs", pct(0.5), pct(0.99));
     println!("peak RSS           {:.0} MiB", peak_rss_mib());
 }

@@ -5,6 +5,8 @@
 //! - [`backend`]: the narrow seam to a tensor library (forward, backward,
 //!   optimiser steps, weight import/export), and the candle backend;
 //! - [`trainer`]: Algorithm 1's learning phase, written once over any backend;
+//! - [`target_cache`]: each transition's target value computed once a phase;
+//!   [`profile`]: where a phase's time went;
 //! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
 //! - [`pnet_tape`]: one episode of Pnet's training, replayed by models that differ only in the reward table;
 //! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder;
@@ -21,9 +23,11 @@ pub mod error;
 pub mod live;
 pub mod offline;
 pub mod pnet_tape;
+pub mod profile;
 pub mod replay_memory;
 pub mod replay_service;
 pub mod stats;
+pub mod target_cache;
 pub mod trainer;
 
 pub use config::{PnetLoss, RmsPropConfig, TrainConfig};

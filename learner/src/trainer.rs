@@ -7,6 +7,9 @@
 //! minibatch: one SGD step of Pnet on BCE; rewards from the *updated* Pnet (or
 //! the direct reward); for each Qnet stream, Bellman targets from the target
 //! net and one RMSprop step. After every C episodes the target nets are synced.
+//! The target nets are frozen within a phase, so each transition's target value
+//! is computed once, when its minibuffer is drawn ([`crate::target_cache`]).
+//! Each phase's time is kept part by part ([`Trainer::last_profile`]).
 //!
 //! A model that differs from another only in its reward table trains the same
 //! Pnet; [`Trainer::learning_phase_recording`] keeps what Pnet did and
@@ -22,8 +25,10 @@ use crate::bellman::bellman_targets;
 use crate::config::TrainConfig;
 use crate::error::{LearnerError, Result};
 use crate::pnet_tape::{fingerprint, outcomes_digest, pnet_settings, PnetTape, TapedMinibatch};
+use crate::profile::EpisodeProfile;
 use crate::replay_memory::{ReplayMemory, Transition};
 use crate::stats::{EpisodeStats, StatsAccumulator};
+use crate::target_cache::TargetCache;
 use hri_common::model::{Stream, TensorMap};
 use hri_common::reward::{direct_reward, RewardMode};
 use hri_common::NUM_EVENTS;
@@ -46,6 +51,12 @@ pub struct Trainer<B: LearnerBackend> {
     backend: B,
     config: TrainConfig,
     progress: TrainerProgress,
+    /// Where the last learning phase's time went.
+    profile: EpisodeProfile,
+    /// Evaluate the target nets on every minibatch's next states, as the
+    /// plain loop does, instead of once per transition and phase: the same
+    /// values to f32 rounding, for measuring the saving ([`Trainer::use_plain_targets`]).
+    plain_targets: bool,
 }
 
 /// The shuffled walk through a minibuffer of `len` transitions: chunks of
@@ -66,13 +77,19 @@ fn episode_rng(seed: u64, episode: u64) -> ChaCha8Rng {
 impl<B: LearnerBackend> Trainer<B> {
     pub fn new(backend: B, config: TrainConfig) -> Result<Trainer<B>> {
         config.validate()?;
-        Ok(Trainer { backend, config, progress: TrainerProgress::default() })
+        Ok(Trainer {
+            backend,
+            config,
+            progress: TrainerProgress::default(),
+            profile: EpisodeProfile::default(),
+            plain_targets: false,
+        })
     }
 
     /// A trainer that continues from `progress` (restored with the backend's state).
     pub fn resume(backend: B, config: TrainConfig, progress: TrainerProgress) -> Result<Trainer<B>> {
         config.validate()?;
-        Ok(Trainer { backend, config, progress })
+        Ok(Trainer { backend, config, progress, profile: EpisodeProfile::default(), plain_targets: false })
     }
 
     pub fn backend(&self) -> &B {
@@ -85,6 +102,18 @@ impl<B: LearnerBackend> Trainer<B> {
 
     pub fn progress(&self) -> TrainerProgress {
         self.progress
+    }
+
+    /// With `plain`, later phases evaluate the target nets on each minibatch's
+    /// next states as the plain loop does (the benchmarks' "before"); by
+    /// default each transition's value is computed once a phase.
+    pub fn use_plain_targets(&mut self, plain: bool) {
+        self.plain_targets = plain;
+    }
+
+    /// Where the last learning phase's time went (all zero before the first).
+    pub fn last_profile(&self) -> &EpisodeProfile {
+        &self.profile
     }
 
     /// Runs one episode's learning phase on `memory` and returns its statistics.
@@ -144,6 +173,7 @@ impl<B: LearnerBackend> Trainer<B> {
         let span = info_span!("learning_phase", episode, backend = self.backend.name(), pnet_taped = taped);
         let _enter = span.enter();
         let started = Instant::now();
+        let mut profile = EpisodeProfile::default();
         let mut rng = episode_rng(self.config.seed, episode);
         let (replays_n, minibuffer, minibatch) =
             (self.config.replays_per_episode, self.config.minibuffer_size, self.config.minibatch_size);
@@ -162,7 +192,7 @@ impl<B: LearnerBackend> Trainer<B> {
         let mut tape_entries = match source {
             PnetSource::Tape(tape) => {
                 for _ in 0..replays_n {
-                    drawn.push_back(draw(&mut rng)?);
+                    drawn.push_back(profile.time(|p| &mut p.sample_s, || draw(&mut rng))?);
                 }
                 let plan: Vec<Vec<&Transition>> = drawn
                     .iter()
@@ -183,15 +213,25 @@ impl<B: LearnerBackend> Trainer<B> {
             _ => None,
         };
         let mut acc = StatsAccumulator::default();
+        let mut targets = TargetCache::new();
         for replay in 1..=replays_n {
             let (buffer, plan) = match drawn.pop_front() {
                 Some(ready) => ready,
-                None => draw(&mut rng)?,
+                None => profile.time(|p| &mut p.sample_s, || draw(&mut rng))?,
             };
+            if !self.plain_targets {
+                let all: Vec<&Transition> = buffer.iter().collect();
+                profile.time(|p| &mut p.targets_s, || targets.fill(&self.backend, &all))?;
+            }
             for chunk in &plan {
                 let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
+                if self.plain_targets {
+                    targets.forget();
+                    profile.time(|p| &mut p.targets_s, || targets.fill(&self.backend, &batch))?;
+                }
                 let taped = tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
-                let recorded = self.minibatch_update(&batch, taped, recording.is_some(), &mut acc)?;
+                let work = Minibatch { batch: &batch, targets: &targets, taped, record: recording.is_some() };
+                let recorded = self.minibatch_update(work, &mut acc, &mut profile)?;
                 if let (Some(tape), Some(entry)) = (recording.as_mut(), recorded) {
                     tape.minibatches.push(entry);
                 }
@@ -214,6 +254,10 @@ impl<B: LearnerBackend> Trainer<B> {
         self.progress.episodes_done = episode;
         let mut stats = acc.finish(episode, started.elapsed().as_secs_f64());
         stats.backend = Some(self.backend.name().to_string());
+        profile.target_states = targets.evaluated();
+        profile.transitions = stats.transitions;
+        profile.finish(stats.seconds);
+        self.profile = profile;
         info!(
             transitions = stats.transitions,
             pnet_loss = ?stats.pnet_loss,
@@ -224,8 +268,10 @@ impl<B: LearnerBackend> Trainer<B> {
             max_q_depth = stats.mean_max_q[1],
             mean_reward = stats.mean_reward,
             seconds = format!("{:.1}", stats.seconds),
+            target_states = profile.target_states,
             "episode learned"
         );
+        debug!("where the phase's time went:\n{}", profile.table());
         Ok((stats, recording))
     }
 
@@ -234,13 +280,14 @@ impl<B: LearnerBackend> Trainer<B> {
     /// returns what a tape records of it (`None` for the direct reward).
     fn minibatch_update(
         &mut self,
-        batch: &[&Transition],
-        taped: Option<&TapedMinibatch>,
-        record: bool,
+        work: Minibatch<'_>,
         acc: &mut StatsAccumulator,
+        profile: &mut EpisodeProfile,
     ) -> Result<Option<TapedMinibatch>> {
+        let Minibatch { batch, targets: target_values, taped, record } = work;
         let cfg = &self.config;
-        let uploaded = self.backend.upload(batch)?;
+        let backend = &mut self.backend;
+        let uploaded = profile.time(|p| &mut p.upload_s, || backend.upload(batch))?;
         let actions: Vec<_> = batch.iter().map(|t| t.action).collect();
         let terminal: Vec<bool> = batch.iter().map(|t| t.terminal).collect();
         let mut recorded = None;
@@ -249,9 +296,13 @@ impl<B: LearnerBackend> Trainer<B> {
                 let (loss, predicted): (f32, Cow<[[f32; NUM_EVENTS]]>) = match taped {
                     Some(t) => (t.loss, Cow::Borrowed(&t.predicted)),
                     None => {
-                        let loss = self.backend.pnet_sgd_step(&uploaded, cfg.pnet_lr, cfg.pnet_loss)?;
+                        let loss = profile.time(
+                            |p| &mut p.pnet_step_s,
+                            || backend.pnet_sgd_step(&uploaded, cfg.pnet_lr, cfg.pnet_loss),
+                        )?;
                         // Algorithm 1 line 20: rewards from the Pnet just updated.
-                        (loss, Cow::Owned(self.backend.pnet_predict(&uploaded)?))
+                        let predicted = profile.time(|p| &mut p.pnet_predict_s, || backend.pnet_predict(&uploaded))?;
+                        (loss, Cow::Owned(predicted))
                     }
                 };
                 let events: Vec<_> = batch.iter().map(|t| t.events).collect();
@@ -270,9 +321,12 @@ impl<B: LearnerBackend> Trainer<B> {
             RewardMode::Direct => batch.iter().map(|t| direct_reward(t.action, t.events)).collect(),
         };
         for (i, stream) in Stream::BOTH.into_iter().enumerate() {
-            let next_max = self.backend.target_max_q(stream, &uploaded)?;
+            let next_max = target_values.next_max(stream, batch);
             let targets = bellman_targets(&rewards, &terminal, &next_max, cfg.gamma);
-            let q = self.backend.qnet_step(stream, &uploaded, &targets, cfg.td_clip, &cfg.qnet_rmsprop)?;
+            let step_s = &mut profile.qnet_step_s[i];
+            let started = Instant::now();
+            let q = backend.qnet_step(stream, &uploaded, &targets, cfg.td_clip, &cfg.qnet_rmsprop)?;
+            *step_s += started.elapsed().as_secs_f64();
             acc.qnet(i, &q, &actions, &targets);
         }
         acc.minibatch(&actions, &rewards);
@@ -280,6 +334,17 @@ impl<B: LearnerBackend> Trainer<B> {
         self.progress.transitions_done += batch.len() as u64;
         Ok(recorded)
     }
+}
+
+/// One minibatch's work for [`Trainer::minibatch_update`].
+struct Minibatch<'a> {
+    batch: &'a [&'a Transition],
+    /// The phase's target values; the batch's transitions are filled in.
+    targets: &'a TargetCache,
+    /// Pnet's loss and outputs from a tape instead of a step.
+    taped: Option<&'a TapedMinibatch>,
+    /// Whether to return what a tape records of this minibatch.
+    record: bool,
 }
 
 /// Where a learning phase's Pnet outputs come from.
@@ -375,6 +440,69 @@ mod tests {
     #[test]
     fn replaying_a_pnet_tape_trains_exactly_what_training_pnet_again_would() {
         check_replaying_equals_own_training(|| crate::backend::candle::CandleBackend::new(100, 5).unwrap());
+    }
+
+    /// The phase with each transition's target value computed once equals the
+    /// plain loop's phase (targets on every minibatch): the same statistics and
+    /// weights to 1e-6, with fewer target-net evaluations.
+    #[test]
+    fn target_values_computed_once_a_phase_train_what_the_plain_loop_trains() {
+        use crate::replay_memory::InMemoryReplay;
+        use hri_common::{Action, Events, State, Step};
+        use rand::Rng;
+        const SIZE: usize = 100;
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let steps: Vec<Step> = (0..80u32)
+            .map(|i| {
+                let mut state = State::blank(SIZE);
+                rng.fill(state.gray.as_mut_slice());
+                rng.fill(state.depth.as_mut_slice());
+                let events =
+                    Events { handshake: rng.random_bool(0.2), eye_contact: rng.random_bool(0.5), smile: false };
+                let action = Action::from_index(rng.random_range(0..4)).unwrap();
+                Step { episode: i / 40, index: i % 40, state, action, events, terminal: i % 40 == 39, label: None }
+            })
+            .collect();
+        let memory = InMemoryReplay::from_steps(steps).unwrap();
+        let config = TrainConfig {
+            frame_size: SIZE,
+            replays_per_episode: 3,
+            minibuffer_size: 50,
+            minibatch_size: 25,
+            pnet_lr: 0.002,
+            seed: 4,
+            ..TrainConfig::default()
+        };
+        let new =
+            || Trainer::new(crate::backend::candle::CandleBackend::new(SIZE, 6).unwrap(), config.clone()).unwrap();
+        let (mut cached, mut plain) = (new(), new());
+        plain.use_plain_targets(true);
+        for _ in 0..2 {
+            let (a, b) = (cached.learning_phase(&memory).unwrap(), plain.learning_phase(&memory).unwrap());
+            assert_eq!(
+                (a.transitions, a.pnet_loss, &a.reward_histogram),
+                (b.transitions, b.pnet_loss, &b.reward_histogram)
+            );
+            for s in 0..2 {
+                assert!((a.mean_abs_td_error[s] - b.mean_abs_td_error[s]).abs() < 1e-6, "{a:?} vs {b:?}");
+                assert!((a.mean_max_q[s] - b.mean_max_q[s]).abs() < 1e-6, "{a:?} vs {b:?}");
+            }
+            // 150 transitions a phase from 80 steps (2 terminal): the plain loop
+            // evaluates every non-terminal one drawn (at most 2 terminals a minibuffer).
+            let (pa, pb) = (cached.last_profile(), plain.last_profile());
+            assert!(pb.target_states >= 144, "{pb:?}");
+            assert!(pa.target_states <= 78, "at most each non-terminal once: {pa:?}");
+        }
+        let (a, b) = (cached.backend().export_state().unwrap(), plain.backend().export_state().unwrap());
+        let mut worst = 0f32;
+        for (name, t) in a.qnet.iter().chain(&a.optimiser) {
+            let u = b.qnet.get(name).or_else(|| b.optimiser.get(name)).unwrap();
+            for (x, y) in t.data.iter().zip(&u.data) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+        assert!(worst < 1e-6, "weights or accumulators differ by {worst}");
+        assert_eq!(a.pnet, b.pnet, "Pnet does not read the targets");
     }
 
     #[test]

@@ -1,4 +1,6 @@
 //! 2-D convolution as im2col + GEMM, a candle custom op with its own backward.
+//! A convolution whose stride divides its kernel (C1) takes the phase route
+//! of [`super::conv_phases`] instead, which needs no patch matrix.
 //!
 //! Why not candle's `conv2d`: on CPU (candle 0.11) it made the paper's training
 //! step ~30x slower than PyTorch, and its autograd always computes the gradient
@@ -19,9 +21,36 @@
 //! The bias is not part of the op: it is a broadcast add after it, which
 //! candle's autograd already differentiates correctly.
 
+use super::conv_phases::Phases;
 use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor};
 use rayon::prelude::*;
 use std::cell::RefCell;
+
+/// The kernels the `gemm` crate picks on this CPU at run time, for logs and
+/// benchmarks. The workspace builds gemm with its `x86-v4` feature, so an
+/// AVX-512 machine runs its AVX-512 kernels and any other x86-64 machine its
+/// AVX2/FMA ones (without the feature gemm never dispatches to AVX-512, and
+/// candle's step ran at a third of PyTorch's here).
+pub fn gemm_kernels() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            "avx512f"
+        } else if std::arch::is_x86_feature_detected!("fma") {
+            "avx2+fma"
+        } else {
+            "scalar"
+        }
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        "neon"
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        "scalar"
+    }
+}
 
 /// Geometry of one convolution: square kernel, same stride and zero padding on both axes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,18 +73,18 @@ impl ConvGeometry {
 
 /// Shapes of one call, read from the layouts of the input `[B, C, H, W]` and kernel `[OC, C, KH, KW]`.
 #[derive(Debug, Clone, Copy)]
-struct Dims {
-    b: usize,
-    c: usize,
-    h: usize,
-    w: usize,
-    oc: usize,
-    kh: usize,
-    kw: usize,
-    oh: usize,
-    ow: usize,
-    stride: usize,
-    pad: usize,
+pub(super) struct Dims {
+    pub(super) b: usize,
+    pub(super) c: usize,
+    pub(super) h: usize,
+    pub(super) w: usize,
+    pub(super) oc: usize,
+    pub(super) kh: usize,
+    pub(super) kw: usize,
+    pub(super) oh: usize,
+    pub(super) ow: usize,
+    pub(super) stride: usize,
+    pub(super) pad: usize,
 }
 
 impl Dims {
@@ -75,17 +104,17 @@ impl Dims {
         Ok(Dims { b, c, h, w, oc, kh, kw, oh, ow, stride: geo.stride, pad: geo.padding })
     }
     /// Rows of the column matrix: C*KH*KW.
-    fn k(&self) -> usize {
+    pub(super) fn k(&self) -> usize {
         self.c * self.kh * self.kw
     }
     /// Columns of the column matrix: OH*OW.
     fn l(&self) -> usize {
         self.oh * self.ow
     }
-    fn in_len(&self) -> usize {
+    pub(super) fn in_len(&self) -> usize {
         self.c * self.h * self.w
     }
-    fn out_len(&self) -> usize {
+    pub(super) fn out_len(&self) -> usize {
         self.oc * self.l()
     }
 }
@@ -104,7 +133,7 @@ thread_local! {
 /// Runs `f` with this thread's scratch buffer. The buffer is taken out of the
 /// thread-local for the duration, so a GEMM that lets rayon run another
 /// convolution on this thread meanwhile finds an empty buffer, not a borrow.
-fn with_scratch<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
+pub(super) fn with_scratch<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
     let mut buf = COLUMNS.with(|c| std::mem::take(&mut *c.borrow_mut()));
     let r = f(&mut buf);
     COLUMNS.with(|c| *c.borrow_mut() = buf);
@@ -212,16 +241,16 @@ fn transpose_into(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
 
 /// A row-major matrix view for [`matmul`]: `rows x cols`, element (i, j) at `i*rs + j*cs`.
 #[derive(Clone, Copy)]
-struct Mat {
-    ptr: *const f32,
-    rs: isize,
-    cs: isize,
+pub(super) struct Mat {
+    pub(super) ptr: *const f32,
+    pub(super) rs: isize,
+    pub(super) cs: isize,
 }
 
 /// `dst[m, n] = (accumulate ? dst : 0) + lhs[m, k] * rhs[k, n]`, with `dst`
 /// contiguous, row-major or (`dst_col_major`) column-major.
 #[allow(clippy::too_many_arguments)] // mirrors gemm::gemm, which takes 19
-fn matmul(
+pub(super) fn matmul(
     m: usize,
     n: usize,
     k: usize,
@@ -264,7 +293,7 @@ fn matmul(
 
 /// Runs `f(sample, out_chunk, inner_threads)` for every sample of a batch: across
 /// threads when there are several samples, otherwise with threads inside `f`'s GEMM.
-fn for_each_sample<F>(batch: usize, out: &mut [f32], chunk: usize, f: F)
+pub(super) fn for_each_sample<F>(batch: usize, out: &mut [f32], chunk: usize, f: F)
 where
     F: Fn(usize, &mut [f32], bool) + Sync,
 {
@@ -283,8 +312,28 @@ fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> Result<&'a [f32]
     }
 }
 
+/// How a convolution is lowered to GEMMs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConvRoute {
+    /// The phase route where it applies (a stride that divides the kernel:
+    /// C1), im2col elsewhere. What the nets use.
+    Fastest,
+    /// im2col + GEMM always: the route C1 took before the phase route, kept
+    /// for the benchmark and the test that compare the two.
+    PatchMatrix,
+}
+
+impl ConvRoute {
+    fn phases(self, d: &Dims) -> Option<Phases> {
+        match self {
+            ConvRoute::Fastest => Phases::of(d),
+            ConvRoute::PatchMatrix => None,
+        }
+    }
+}
+
 /// Forward op: `(input [B,C,H,W], kernel [OC,C,KH,KW]) -> [B,OC,OH,OW]`.
-struct Conv2dIm2col(ConvGeometry);
+struct Conv2dIm2col(ConvGeometry, ConvRoute);
 
 impl CustomOp2 for Conv2dIm2col {
     fn name(&self) -> &'static str {
@@ -295,6 +344,10 @@ impl CustomOp2 for Conv2dIm2col {
         let d = Dims::new(self.0, l1.dims(), l2.dims())?;
         let x = contiguous(s1, l1, "input")?;
         let w = contiguous(s2, l2, "kernel")?;
+        let shape = Shape::from((d.b, d.oc, d.oh, d.ow));
+        if let Some(phases) = self.1.phases(&d) {
+            return Ok((CpuStorage::F32(phases.forward(x, w)), shape));
+        }
         let (k, l) = (d.k(), d.l());
         let mut out = vec![0f32; d.b * d.out_len()];
         for_each_sample(d.b, &mut out, d.out_len(), |i, o, threads| {
@@ -314,7 +367,7 @@ impl CustomOp2 for Conv2dIm2col {
                 transpose_into(out_lc, l, d.oc, o);
             })
         });
-        Ok((CpuStorage::F32(out), Shape::from((d.b, d.oc, d.oh, d.ow))))
+        Ok((CpuStorage::F32(out), shape))
     }
 
     fn bwd(&self, x: &Tensor, w: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
@@ -326,13 +379,13 @@ impl CustomOp2 for Conv2dIm2col {
         } else {
             None
         };
-        let dw = x.apply_op3_no_bwd(w, &grad, &Conv2dKernelGrad(self.0))?;
+        let dw = x.apply_op3_no_bwd(w, &grad, &Conv2dKernelGrad(self.0, self.1))?;
         Ok((dx, Some(dw)))
     }
 }
 
 /// `(input, kernel, grad_out) -> grad_kernel`, summing per-sample products in sample order.
-struct Conv2dKernelGrad(ConvGeometry);
+struct Conv2dKernelGrad(ConvGeometry, ConvRoute);
 
 impl CustomOp3 for Conv2dKernelGrad {
     fn name(&self) -> &'static str {
@@ -351,6 +404,9 @@ impl CustomOp3 for Conv2dKernelGrad {
         let d = Dims::new(self.0, l1.dims(), l2.dims())?;
         let x = contiguous(s1, l1, "input")?;
         let g = contiguous(s3, l3, "output gradient")?;
+        if let Some(phases) = self.1.phases(&d) {
+            return Ok((CpuStorage::F32(phases.kernel_grad(x, g)), l2.shape().clone()));
+        }
         let (k, l) = (d.k(), d.l());
         let wlen = d.oc * k;
         let mut per_sample = vec![0f32; d.b * wlen];
@@ -477,7 +533,12 @@ impl candle_core::CustomOp1 for ChannelSum {
 
 /// Convolution of `input` (`[B, C, H, W]`, f32, CPU) with `kernel` (`[OC, C, K, K]`), no bias.
 pub fn conv2d_im2col(input: &Tensor, kernel: &Tensor, geo: ConvGeometry) -> Result<Tensor> {
-    input.contiguous()?.apply_op2(&kernel.contiguous()?, Conv2dIm2col(geo))
+    conv2d_by(input, kernel, geo, ConvRoute::Fastest)
+}
+
+/// [`conv2d_im2col`] on a chosen [`ConvRoute`].
+pub fn conv2d_by(input: &Tensor, kernel: &Tensor, geo: ConvGeometry, route: ConvRoute) -> Result<Tensor> {
+    input.contiguous()?.apply_op2(&kernel.contiguous()?, Conv2dIm2col(geo, route))
 }
 
 #[cfg(test)]
@@ -528,6 +589,48 @@ mod tests {
     fn matches_candle_conv2d_c1_geometry() {
         // C1 of the paper: 9x9, stride 3, padding 1, on 8 frames.
         check_against_candle(&[3, 8, 29, 29], &[16, 8, 9, 9], 3, 1);
+    }
+
+    #[test]
+    fn c1_takes_the_phase_route_and_matches_candle_at_the_papers_size() {
+        let d = Dims::new(ConvGeometry { stride: 3, padding: 1 }, &[2, 8, 198, 198], &[16, 8, 9, 9]).unwrap();
+        assert!(Phases::of(&d).is_some(), "C1 must not write a patch matrix");
+        check_against_candle(&[2, 8, 198, 198], &[16, 8, 9, 9], 3, 1);
+    }
+
+    /// The phase route and the patch matrix give C1's output and kernel
+    /// gradient within f32 rounding of each other (they sum in other orders).
+    #[test]
+    fn both_routes_agree_on_c1() {
+        let x = random(&[3, 8, 100, 100], 6);
+        let w = Var::from_tensor(&random(&[16, 8, 9, 9], 7)).unwrap();
+        let geo = ConvGeometry { stride: 3, padding: 1 };
+        let weights = random(&[3, 16, 32, 32], 8);
+        let run = |route| {
+            let y = conv2d_by(&x, w.as_tensor(), geo, route).unwrap();
+            let g = (&y * &weights).unwrap().sum_all().unwrap().backward().unwrap();
+            (y, g.get(w.as_tensor()).unwrap().clone())
+        };
+        let ((y1, g1), (y2, g2)) = (run(ConvRoute::Fastest), run(ConvRoute::PatchMatrix));
+        // Relative to the largest value: a sum of 648 products, rounded in f32.
+        let largest = |t: &Tensor| t.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+        let (ys, gs) = (largest(&y2), largest(&g2));
+        assert!(max_abs_diff(&y1, &y2) < 1e-5 * ys, "outputs differ by {} of {ys}", max_abs_diff(&y1, &y2));
+        assert!(max_abs_diff(&g1, &g2) < 1e-5 * gs, "kernel gradients differ by {} of {gs}", max_abs_diff(&g1, &g2));
+        // And they do differ: the routes are two computations, not one.
+        assert!(max_abs_diff(&y1, &y2) > 0.0);
+    }
+
+    #[test]
+    fn the_phase_route_matches_candle_on_other_strides_paddings_and_odd_sides() {
+        // Stride 2 with a 4x4 kernel, stride 3 without padding on a side that
+        // leaves a remainder, stride 2 on an odd side. (Not a non-square
+        // input: candle's own conv2d backward fails on one with a shape error.)
+        check_against_candle(&[2, 3, 17, 17], &[5, 3, 4, 4], 2, 2);
+        check_against_candle(&[1, 2, 31, 31], &[4, 2, 6, 6], 3, 0);
+        check_against_candle(&[2, 2, 15, 15], &[3, 2, 4, 4], 2, 1);
+        let d = Dims::new(ConvGeometry { stride: 1, padding: 0 }, &[1, 16, 32, 32], &[32, 16, 5, 5]).unwrap();
+        assert!(Phases::of(&d).is_none(), "stride 1 (C2, C3) stays on im2col");
     }
 
     #[test]

@@ -1,16 +1,18 @@
 //! The paper's networks in candle (CPU), and their weights.
 //!
 //! - [`arch`]: layer sizes and the dimensions a frame size gives (FC1 derived, too-small sizes refused);
-//! - [`conv`], [`pool`]: the im2col convolution and the 2x2 max-pool, both with their own backward;
+//! - [`conv`], [`pool`]: the im2col convolution (C1 by its input's phases, `conv_phases`)
+//!   and the 2x2 max-pool, both with their own backward;
 //! - [`layers`]: a convolution layer and the conv-ReLU-pool trunk;
 //! - [`qnet`], [`pnet`]: the dual-stream Qnet and the action-conditional Pnet;
 //! - [`greedy`]: stream fusion and the greedy action;
-//! - [`input`]: states and actions as tensors;
+//! - [`input`]: states and actions as tensors; [`threads`]: how the nets use the CPU's threads;
 //! - [`params`]: the trainable tensors of a net, deterministic init, import/export;
 //! - [`weights`]: safetensors files with stable names and metadata.
 
 pub mod arch;
 pub mod conv;
+mod conv_phases;
 pub mod error;
 pub mod greedy;
 pub mod input;
@@ -19,6 +21,7 @@ pub mod params;
 pub mod pnet;
 pub mod pool;
 pub mod qnet;
+pub mod threads;
 pub mod weights;
 
 pub use arch::{TrunkDims, PAPER_FRAME_SIZE};

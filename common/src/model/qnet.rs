@@ -2,8 +2,9 @@
 //! each the conv trunk → FC1 256 → ReLU → 4 q-values (paper 3.1, 4.5).
 
 use super::arch::{TrunkDims, FC1_UNITS};
+use super::input::{frames_tensor, Modality};
 use super::layers::ConvTrunk;
-use crate::NUM_ACTIONS;
+use crate::{State, NUM_ACTIONS};
 use candle_core::{Module, Result, Tensor};
 use candle_nn::{Linear, VarBuilder};
 
@@ -93,6 +94,19 @@ impl DualQnet {
     pub fn q_values(&self, s: Stream, frames: &Tensor) -> Result<Tensor> {
         ConvTrunk::check_input(&self.dims, frames)?;
         self.stream(s).forward(frames)
+    }
+
+    /// Both streams' q-values of one state, gray then depth: the actor's step.
+    /// The streams run side by side: at batch 1 neither keeps both cores
+    /// busy alone (measured at 198x198: BENCHMARKS.md, the actor's inference).
+    /// Each stream's numbers are the same as when run alone.
+    pub fn q_values_of(&self, state: &State) -> super::error::Result<([f32; NUM_ACTIONS], [f32; NUM_ACTIONS])> {
+        let one = |s: Stream, m: Modality| -> super::error::Result<[f32; NUM_ACTIONS]> {
+            let v = self.q_values(s, &frames_tensor(&[state], m)?)?.flatten_all()?.to_vec1::<f32>()?;
+            Ok([v[0], v[1], v[2], v[3]])
+        };
+        let (gray, depth) = rayon::join(|| one(Stream::Gray, Modality::Gray), || one(Stream::Depth, Modality::Depth));
+        Ok((gray?, depth?))
     }
 
     /// Every tensor of a Qnet weights file: `gray.c1.weight`, ..., `depth.out.bias`.

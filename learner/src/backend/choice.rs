@@ -8,7 +8,7 @@ use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::{LearnerError, Result};
 use crate::replay_memory::Transition;
 use hri_common::model::Stream;
-use hri_common::{NUM_ACTIONS, NUM_EVENTS};
+use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
 use serde::{Deserialize, Serialize};
 
 /// A tensor library the learner can train with.
@@ -147,8 +147,8 @@ impl LearnerBackend for AnyBackend {
         with_batch!(self, batch, b, x => b.pnet_predict(x))
     }
 
-    fn target_max_q(&self, stream: Stream, batch: &AnyBatch) -> Result<Vec<f32>> {
-        with_batch!(self, batch, b, x => b.target_max_q(stream, x))
+    fn target_max_q(&self, stream: Stream, states: &[&State]) -> Result<Vec<f32>> {
+        each!(self, b => b.target_max_q(stream, states))
     }
 
     fn qnet_step(

@@ -19,7 +19,7 @@ use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::Result;
 use crate::replay_memory::Transition;
 use hri_common::model::{Stream, TensorMap};
-use hri_common::{NUM_ACTIONS, NUM_EVENTS};
+use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
 
 /// All state a backend needs to resume exactly: nets, target nets, optimiser state.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,8 +47,8 @@ pub trait LearnerBackend {
         self.name().to_string()
     }
 
-    /// Copies a minibatch's states, next states, actions and events into backend tensors.
-    /// A terminal transition's next state may be any state: its target ignores it.
+    /// Copies a minibatch's states, actions and events into backend tensors
+    /// (the next states go to [`LearnerBackend::target_max_q`] instead).
     fn upload(&self, transitions: &[&Transition]) -> Result<Self::Batch>;
 
     /// One SGD step of Pnet on BCE(e, Pnet(s, a)), averaged over the events
@@ -65,8 +65,9 @@ pub trait LearnerBackend {
     /// ê(t+1) = Pnet(s, a) for each transition.
     fn pnet_predict(&self, batch: &Self::Batch) -> Result<Vec<[f32; NUM_EVENTS]>>;
 
-    /// `max_a Q_target(s', a)` of one stream for each transition.
-    fn target_max_q(&self, stream: Stream, batch: &Self::Batch) -> Result<Vec<f32>>;
+    /// `max_a Q_target(s, a)` of one stream for each of `states` (the next
+    /// states s(t+1) of transitions; [`crate::target_cache`] batches them).
+    fn target_max_q(&self, stream: Stream, states: &[&State]) -> Result<Vec<f32>>;
 
     /// One optimiser step of one stream on `(B_k - Q(s_k, a_k))²` with the TD
     /// error clipped to `[-td_clip, td_clip]` and summed over the minibatch (as

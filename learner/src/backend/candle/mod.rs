@@ -31,11 +31,16 @@ pub struct CandleBackend {
 pub struct CandleBatch {
     gray: Tensor,
     depth: Tensor,
-    next_gray: Tensor,
-    next_depth: Tensor,
     actions: Tensor,
     actions_one_hot: Tensor,
     events: Tensor,
+}
+
+fn stream_modality(s: Stream) -> Modality {
+    match s {
+        Stream::Gray => Modality::Gray,
+        Stream::Depth => Modality::Depth,
+    }
 }
 
 fn stream_index(s: Stream) -> usize {
@@ -102,7 +107,6 @@ impl LearnerBackend for CandleBackend {
 
     fn upload(&self, transitions: &[&Transition]) -> Result<CandleBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
-        let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;
         let actions: Vec<_> = transitions.iter().map(|t| t.action).collect();
         let idx: Vec<u32> = actions.iter().map(|a| a.index() as u32).collect();
         let events: Vec<f32> = transitions.iter().flat_map(|t| t.events.as_array()).collect();
@@ -110,8 +114,6 @@ impl LearnerBackend for CandleBackend {
         Ok(CandleBatch {
             gray: frames_tensor(&states, Modality::Gray)?,
             depth: frames_tensor(&states, Modality::Depth)?,
-            next_gray: frames_tensor(&next, Modality::Gray)?,
-            next_depth: frames_tensor(&next, Modality::Depth)?,
             actions: Tensor::from_vec(idx, (n, 1), &Device::Cpu)?,
             actions_one_hot: one_hot(&actions)?,
             events: Tensor::from_vec(events, (n, NUM_EVENTS), &Device::Cpu)?,
@@ -147,12 +149,9 @@ impl LearnerBackend for CandleBackend {
         Ok(p.to_vec2::<f32>()?.into_iter().map(|r| [r[0], r[1], r[2]]).collect())
     }
 
-    fn target_max_q(&self, stream: Stream, b: &CandleBatch) -> Result<Vec<f32>> {
-        let next = match stream {
-            Stream::Gray => &b.next_gray,
-            Stream::Depth => &b.next_depth,
-        };
-        Ok(self.target.q_values(stream, next)?.detach().max(1)?.to_vec1::<f32>()?)
+    fn target_max_q(&self, stream: Stream, states: &[&State]) -> Result<Vec<f32>> {
+        let next = frames_tensor(states, stream_modality(stream))?;
+        Ok(self.target.q_values(stream, &next)?.detach().max(1)?.to_vec1::<f32>()?)
     }
 
     fn qnet_step(

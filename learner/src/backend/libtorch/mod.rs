@@ -112,8 +112,6 @@ fn zeros(n: &Net) -> Result<Vec<Tensor>> {
 pub struct TchBatch {
     gray: Tensor,
     depth: Tensor,
-    next_gray: Tensor,
-    next_depth: Tensor,
     /// `[B, 1]` i64 action indices.
     actions: Tensor,
     actions_one_hot: Tensor,
@@ -227,7 +225,6 @@ impl LearnerBackend for TchBackend {
 
     fn upload(&self, transitions: &[&Transition]) -> Result<TchBatch> {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
-        let next = transitions.iter().map(|t| t.target_input()).collect::<Result<Vec<&State>>>()?;
         let n = transitions.len() as i64;
         let idx: Vec<i64> = transitions.iter().map(|t| t.action.index() as i64).collect();
         let mut one_hot = vec![0f32; transitions.len() * NUM_ACTIONS];
@@ -239,8 +236,6 @@ impl LearnerBackend for TchBackend {
         Ok(TchBatch {
             gray: self.frames(&states, false)?,
             depth: self.frames(&states, true)?,
-            next_gray: self.frames(&next, false)?,
-            next_depth: self.frames(&next, true)?,
             actions: on(Tensor::f_from_slice(&idx)?.f_reshape([n, 1])?),
             actions_one_hot: on(Tensor::f_from_slice(&one_hot)?.f_reshape([n, NUM_ACTIONS as i64])?),
             events: on(Tensor::f_from_slice(&events)?.f_reshape([n, NUM_EVENTS as i64])?),
@@ -294,13 +289,10 @@ impl LearnerBackend for TchBackend {
         rows::<NUM_EVENTS>(&pnet_logits(&self.pnet, &b.gray, &b.actions_one_hot)?.f_sigmoid()?)
     }
 
-    fn target_max_q(&self, stream: Stream, b: &TchBatch) -> Result<Vec<f32>> {
+    fn target_max_q(&self, stream: Stream, states: &[&State]) -> Result<Vec<f32>> {
         let _guard = tch::no_grad_guard();
-        let next = match stream {
-            Stream::Gray => &b.next_gray,
-            Stream::Depth => &b.next_depth,
-        };
-        Ok(host(&q_values(&self.target, &prefix(stream), next)?.f_amax([1], false)?)?.data)
+        let next = self.frames(states, stream == Stream::Depth)?;
+        Ok(host(&q_values(&self.target, &prefix(stream), &next)?.f_amax([1], false)?)?.data)
     }
 
     fn qnet_step(

@@ -138,7 +138,7 @@ fn same_initial_weights_and_outputs(layout: TchLayout) {
         layout,
         &[
             ("the gray frames", &tb.gray),
-            ("the next depth frames", &tb.next_depth),
+            ("the depth frames", &tb.depth),
             ("Pnet's C1 weight", tch.pnet.get("c1.weight")),
             ("the target's depth C3 weight", tch.target.get("depth.c3.weight")),
         ],
@@ -146,8 +146,9 @@ fn same_initial_weights_and_outputs(layout: TchLayout) {
     let d = max_abs_diff(&flat(&candle.pnet_predict(&cb).unwrap()), &flat(&tch.pnet_predict(&tb).unwrap()));
     eprintln!("Pnet probabilities: largest difference {d:.2e}");
     assert!(d <= 1e-4, "Pnet probabilities differ by {d}");
+    let next: Vec<&State> = refs.iter().map(|t| t.target_input().unwrap()).collect();
     for stream in Stream::BOTH {
-        let d = max_abs_diff(&candle.target_max_q(stream, &cb).unwrap(), &tch.target_max_q(stream, &tb).unwrap());
+        let d = max_abs_diff(&candle.target_max_q(stream, &next).unwrap(), &tch.target_max_q(stream, &next).unwrap());
         eprintln!("{stream:?} target max-Q: largest difference {d:.2e}");
         assert!(d <= 1e-4, "{stream:?} target max-Q differs by {d}");
     }
@@ -278,6 +279,17 @@ fn replaying_a_pnet_tape_is_exact_on_libtorch_too() {
         crate::trainer::check_replaying_equals_own_training(|| {
             TchBackend::with_layout(SIZE, 5, Device::Cpu, layout).unwrap()
         });
+    }
+}
+
+/// The episode's target values, computed once per transition in batches of
+/// 100, are the plain loop's per-minibatch values on libtorch too.
+#[test]
+fn cached_target_values_equal_the_plain_loops_on_libtorch_too() {
+    tch::set_num_threads(2);
+    for layout in LAYOUTS {
+        let backend = TchBackend::with_layout(SIZE, 3, Device::Cpu, layout).unwrap();
+        crate::target_cache::check_cached_targets_equal_the_plain_loop(&backend, SIZE);
     }
 }
 

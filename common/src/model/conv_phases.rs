@@ -1,0 +1,231 @@
+//! A strided convolution as a stride-1 convolution of its input's phases,
+//! computed without a patch matrix: C1's route.
+//!
+//! Why: C1 (9x9, stride 3) lowered to im2col writes a `[4096, 648]` patch
+//! matrix per sample, 10.6 MB for 1.25 MB of input, and does so nine times a
+//! transition (Pnet's forward, backward and reward pass, both target nets,
+//! both Qnet streams' forward and backward). Profiled at 198x198 that copy
+//! took 43% of the candle training step, one store instruction most of it: the
+//! step was bound by writing the patch matrix, not by the arithmetic.
+//!
+//! How: when the stride `s` divides the kernel side `k`, write each kernel
+//! offset as `ky = s*a + ry` (and `kx = s*b + rx`), `a, b < k/s`, `ry, rx < s`.
+//! Then
+//!
+//! ```text
+//! out[o][y][x] = Σ_{c,ky,kx} W[o][c][ky][kx] · xpad[c][s*y + ky][s*x + kx]
+//!              = Σ_{a,b} Σ_q  W_ab[o][q] · P[q][y + a][x + b]
+//! ```
+//!
+//! with the phases `P[(c, ry, rx)][i][j] = xpad[c][s*i + ry][s*j + rx]` (the
+//! input rearranged once, 1x its size) and `W_ab[o][(c, ry, rx)] =
+//! W[o][c][s*a + ry][s*b + rx]`. Laid out with rows `PW` wide, the phases
+//! shifted by `(a, b)` are one contiguous view starting at `a*PW + b`, so the
+//! convolution is `(k/s)²` GEMMs (9 for C1, each `k = C·s² = 72` deep) that
+//! accumulate into the output, computed on `PW = OW + k/s - 1` columns of
+//! which the last `k/s - 1` per row are dropped (3% more arithmetic at
+//! 198x198). The kernel gradient is the same 9 GEMMs transposed. The sums run
+//! in another order than im2col's, so results differ from it by f32 rounding
+//! only (the tests hold both to candle's own convolution); the order is fixed,
+//! so a result does not depend on threads.
+//!
+//! The input gradient stays on the im2col route: C1's input is the frames,
+//! whose gradient nothing needs.
+
+use super::conv::{for_each_sample, matmul, with_scratch, Dims, Mat};
+
+/// The shapes of the phase route for one call, or `None` where it does not apply.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Phases {
+    d: Dims,
+    /// Kernel side in phase units, `k / s`.
+    kb: usize,
+    /// Phase channels, `C * s * s`.
+    q: usize,
+    /// Rows and row width of the phase images: `PH = OH + kb` (one zero row
+    /// spare so the last shifted view stays inside), `PW = OW + kb - 1`.
+    ph: usize,
+    pw: usize,
+}
+
+impl Phases {
+    /// Applies where the stride is above 1 and divides a square kernel: C1.
+    pub(super) fn of(d: &Dims) -> Option<Phases> {
+        let s = d.stride;
+        if s < 2 || d.kh != d.kw || d.kh % s != 0 {
+            return None;
+        }
+        let kb = d.kh / s;
+        Some(Phases { d: *d, kb, q: d.c * s * s, ph: d.oh + kb, pw: d.ow + kb - 1 })
+    }
+
+    fn plane(&self) -> usize {
+        self.ph * self.pw
+    }
+
+    /// Output positions on the padded-width grid: `OH * PW`.
+    fn positions(&self) -> usize {
+        self.d.oh * self.pw
+    }
+
+    /// Rearranges one sample `x` (`[C, H, W]`) into its phases `[Q, PH, PW]` (zero outside the input).
+    ///
+    /// Each padded input row `s*i + ry` is read once, front to back, and
+    /// dealt out to the `s` phase rows `(ry, rx)` of row `i`.
+    fn split(&self, x: &[f32], phases: &mut [f32]) {
+        let (d, s, pw) = (&self.d, self.d.stride, self.pw);
+        let plane = self.plane();
+        // Phase column j of phase rx reads input column s*j + rx - pad; for j
+        // in `inner` every rx is inside the input, so no check is needed there.
+        let start = d.pad.div_ceil(s).min(pw);
+        let inner = start..((d.w + d.pad) / s).clamp(start, pw);
+        for c in 0..d.c {
+            let input = &x[c * d.h * d.w..(c + 1) * d.h * d.w];
+            for ry in 0..s {
+                for i in 0..self.ph {
+                    // Phase rx's row i starts at rows + rx * plane.
+                    let rows = (c * s + ry) * s * plane + i * pw;
+                    let iy = (s * i + ry) as isize - d.pad as isize;
+                    if iy < 0 || iy as usize >= d.h {
+                        for rx in 0..s {
+                            phases[rows + rx * plane..][..pw].fill(0.0);
+                        }
+                        continue;
+                    }
+                    let in_row = &input[iy as usize * d.w..(iy as usize + 1) * d.w];
+                    for j in (0..inner.start).chain(inner.end..pw) {
+                        for rx in 0..s {
+                            let ix = (s * j + rx) as isize - d.pad as isize;
+                            let v = if ix >= 0 && (ix as usize) < d.w { in_row[ix as usize] } else { 0.0 };
+                            phases[rows + rx * plane + j] = v;
+                        }
+                    }
+                    let src = &in_row[s * inner.start - d.pad..];
+                    for (j, chunk) in inner.clone().zip(src.chunks_exact(s)) {
+                        for (rx, v) in chunk.iter().enumerate() {
+                            phases[rows + rx * plane + j] = *v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The kernel `[OC, C, K, K]` as `kb²` matrices `W_ab` `[OC, Q]`, in (a, b) order.
+    fn pack_kernel(&self, w: &[f32]) -> Vec<f32> {
+        let (d, s, kb, q) = (&self.d, self.d.stride, self.kb, self.q);
+        let mut packed = vec![0f32; kb * kb * d.oc * q];
+        for a in 0..kb {
+            for b in 0..kb {
+                let block = &mut packed[(a * kb + b) * d.oc * q..][..d.oc * q];
+                for o in 0..d.oc {
+                    for c in 0..d.c {
+                        for ry in 0..s {
+                            for rx in 0..s {
+                                let (ky, kx) = (s * a + ry, s * b + rx);
+                                block[o * q + (c * s + ry) * s + rx] = w[((o * d.c + c) * d.kh + ky) * d.kw + kx];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        packed
+    }
+
+    /// The `[OC, Q]` blocks of a gradient packed like [`Phases::pack_kernel`], added into `dw` `[OC, C, K, K]`.
+    fn unpack_kernel_add(&self, packed: &[f32], dw: &mut [f32]) {
+        let (d, s, kb, q) = (&self.d, self.d.stride, self.kb, self.q);
+        for a in 0..kb {
+            for b in 0..kb {
+                let block = &packed[(a * kb + b) * d.oc * q..][..d.oc * q];
+                for o in 0..d.oc {
+                    for c in 0..d.c {
+                        for ry in 0..s {
+                            for rx in 0..s {
+                                let (ky, kx) = (s * a + ry, s * b + rx);
+                                dw[((o * d.c + c) * d.kh + ky) * d.kw + kx] += block[o * q + (c * s + ry) * s + rx];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Forward: `x` `[B, C, H, W]` and kernel `w` → `[B, OC, OH, OW]`.
+    pub(super) fn forward(&self, x: &[f32], w: &[f32]) -> Vec<f32> {
+        let d = &self.d;
+        let packed = self.pack_kernel(w);
+        let (plane, n, q, kb) = (self.plane(), self.positions(), self.q, self.kb);
+        let mut out = vec![0f32; d.b * d.out_len()];
+        for_each_sample(d.b, &mut out, d.out_len(), |i, o, threads| {
+            with_scratch(|buf| {
+                buf.resize(q * plane + n * d.oc, 0.0);
+                let (phases, acc) = buf.split_at_mut(q * plane);
+                self.split(&x[i * d.in_len()..(i + 1) * d.in_len()], phases);
+                // acc[p][oc] accumulates the kb² shifted products, as [n, OC] =
+                // phases^T [n, Q] x W_ab^T [Q, OC]: the positions are gemm's m,
+                // contiguous in the phases, so they load as vectors unpacked.
+                for a in 0..kb {
+                    for b in 0..kb {
+                        let block = (a * kb + b) * d.oc * q;
+                        let lhs = Mat { ptr: packed[block..].as_ptr(), rs: q as isize, cs: 1 };
+                        let rhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: plane as isize, cs: 1 };
+                        matmul(d.oc, n, q, acc, true, a + b > 0, lhs, rhs, threads);
+                    }
+                }
+                // NCHW, dropping each row's kb - 1 spare columns.
+                for y in 0..d.oh {
+                    for xo in 0..d.ow {
+                        let src = &acc[(y * self.pw + xo) * d.oc..][..d.oc];
+                        for (oc, v) in src.iter().enumerate() {
+                            o[(oc * d.oh + y) * d.ow + xo] = *v;
+                        }
+                    }
+                }
+            })
+        });
+        out
+    }
+
+    /// Kernel gradient: `x` `[B, C, H, W]` and output gradient `g` `[B, OC, OH, OW]` → `[OC, C, K, K]`,
+    /// summed over samples in sample order.
+    pub(super) fn kernel_grad(&self, x: &[f32], g: &[f32]) -> Vec<f32> {
+        let d = &self.d;
+        let (plane, n, q, kb) = (self.plane(), self.positions(), self.q, self.kb);
+        let packed_len = kb * kb * d.oc * q;
+        let mut per_sample = vec![0f32; d.b * packed_len];
+        for_each_sample(d.b, &mut per_sample, packed_len, |i, dw, threads| {
+            with_scratch(|buf| {
+                buf.resize(q * plane + d.oc * n, 0.0);
+                let (phases, gpad) = buf.split_at_mut(q * plane);
+                self.split(&x[i * d.in_len()..(i + 1) * d.in_len()], phases);
+                // The output gradient on the padded-width grid [OC, n], zero in the spare columns.
+                let gi = &g[i * d.out_len()..(i + 1) * d.out_len()];
+                for oc in 0..d.oc {
+                    for y in 0..d.oh {
+                        let row = &mut gpad[oc * n + y * self.pw..][..self.pw];
+                        row[..d.ow].copy_from_slice(&gi[(oc * d.oh + y) * d.ow..][..d.ow]);
+                        row[d.ow..].fill(0.0);
+                    }
+                }
+                // dW_ab[oc][q] = Σ_p gpad[oc][p] · phases[q][p + a*PW + b]
+                for a in 0..kb {
+                    for b in 0..kb {
+                        let block = &mut dw[(a * kb + b) * d.oc * q..][..d.oc * q];
+                        // As dW_ab^T [Q, OC] = phases [Q, n] x gpad^T [n, OC], column-major.
+                        let lhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: plane as isize, cs: 1 };
+                        let rhs = Mat { ptr: gpad.as_ptr(), rs: 1, cs: n as isize };
+                        matmul(q, d.oc, n, block, true, false, lhs, rhs, threads);
+                    }
+                }
+            })
+        });
+        let mut dw = vec![0f32; d.oc * d.k()];
+        for sample in per_sample.chunks(packed_len) {
+            self.unpack_kernel_add(sample, &mut dw);
+        }
+        dw
+    }
+}
