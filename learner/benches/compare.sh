@@ -13,8 +13,9 @@
 # reuses the test command's build, optimised too, with debug assertions and
 # overflow checks in this workspace's own code).
 # HRI_BENCH_EPISODE_REPLAYS: when set, the episode benchmark too (tch
-# channels-last against PyTorch channels_last, the plain loop): that many of
-# the paper's minibuffers of 2,000 (10 is the paper's whole episode).
+# channels-last, with and without the target values computed once a phase,
+# against PyTorch's plain loop in both layouts): that many of the paper's
+# minibuffers of 2,000 (10 is the paper's whole episode).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 venv="${HRI_TORCH_VENV:-$HOME/.cache/hri-fleet/torch-venv}"
@@ -61,7 +62,8 @@ if [ -n "$replays" ] && [ "$have_tch" = yes ]; then
   echo "-- episode: tch, channels-last, plain targets (every minibatch)"
   bench_args+=(--plain-targets)
   bench ep-tch-plain "--features tch" --backend tch
-  echo "-- episode: PyTorch channels_last, the plain loop"
+  echo "-- episode: PyTorch, the plain loop, NCHW and channels_last"
+  "$python" learner/benches/pytorch_step.py --frame-size "$size" --episode --replays "$replays" | tee "$out/ep-torch-nchw"
   "$python" learner/benches/pytorch_step.py --frame-size "$size" --episode --replays "$replays" --channels-last | tee "$out/ep-torch-cl"
 fi
 
@@ -77,7 +79,7 @@ for name in candle tch-nchw tch-cl torch-nchw torch-cl; do
     'BEGIN { printf "%-11s %7.1f transitions/s  %5.2fx   inference p99 %s ms\n", n, t, t / b, p }'
 done
 if [ -n "$replays" ] && [ -f "$out/ep-tch" ]; then
-  ep=$(tps ep-tch) plain=$(tps ep-tch-plain) torch=$(tps ep-torch-cl)
-  awk -v e="$ep" -v p="$plain" -v t="$torch" 'BEGIN {
-    printf "episode: tch %.1f/s, tch plain targets %.1f/s, PyTorch channels_last %.1f/s: %.2fx PyTorch, %.2fx the plain targets\n", e, p, t, e / t, e / p }'
+  ep=$(tps ep-tch) plain=$(tps ep-tch-plain) tn=$(tps ep-torch-nchw) tc=$(tps ep-torch-cl)
+  awk -v e="$ep" -v p="$plain" -v n="$tn" -v c="$tc" 'BEGIN { b = n > c ? n : c
+    printf "episode: tch %.1f/s, tch plain targets %.1f/s, PyTorch NCHW %.1f/s, channels_last %.1f/s: %.2fx PyTorch'"'"'s best, %.2fx the plain targets\n", e, p, n, c, e / b, e / p }'
 fi
