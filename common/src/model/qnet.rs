@@ -98,8 +98,7 @@ impl DualQnet {
 
     /// Both streams' q-values of one state, gray then depth: the actor's step.
     /// The streams run side by side: at batch 1 neither keeps both cores
-    /// busy alone (measured at 198x198: BENCHMARKS.md, the actor's inference).
-    /// Each stream's numbers are the same as when run alone.
+    /// busy alone. Each stream's numbers are the same as when run alone.
     pub fn q_values_of(&self, state: &State) -> super::error::Result<([f32; NUM_ACTIONS], [f32; NUM_ACTIONS])> {
         let one = |s: Stream, m: Modality| -> super::error::Result<[f32; NUM_ACTIONS]> {
             let v = self.q_values(s, &frames_tensor(&[state], m)?)?.flatten_all()?.to_vec1::<f32>()?;

@@ -7,9 +7,9 @@
 //! On this project's 2-core machine the two pools took turns at the cores:
 //! profiled at batch 1, a quarter of the actor's step was candle's workers
 //! spinning and its caller waiting for them. With that pool at one thread
-//! the element-wise ops run on the calling thread, and the actor's fused
-//! step at 198x198 went from p50 5.1 / p99 9.0 ms to 3.0 / 5.3 ms while the
-//! learner's step did not change (BENCHMARKS.md, the actor's inference).
+//! the element-wise ops run on the calling thread: the actor's fused step
+//! at 198x198 went from p50 5.00 to 3.31 ms in one pair of runs, and the
+//! learner's step did not change (BENCHMARKS.md, "candle's element-wise pool").
 
 /// The environment variable candle reads, once, when it first needs its pool.
 pub const CANDLE_NUM_THREADS: &str = "CANDLE_NUM_THREADS";
