@@ -25,8 +25,10 @@ use hri_common::State;
 use std::collections::{HashMap, HashSet};
 
 /// Next states per target-net forward pass when a minibuffer's values are
-/// computed. Larger batches keep the fully connected layers' GEMMs fuller;
-/// at 198x198 a batch of 100 is 125 MB of f32 frames per stream.
+/// computed: the minibatch's size. Measured at 198x198 with the training-step
+/// bench and this constant changed (2026-12-24), batches of 100 were slower on both backends (tch 3.20 against 1.50
+/// ms per transition for the target nets, candle 5.73 against 4.14): a
+/// batch's layer outputs then no longer stay in the caches.
 pub const TARGET_BATCH: usize = 25;
 
 /// Target values by transition key, gray then depth, for one learning phase.

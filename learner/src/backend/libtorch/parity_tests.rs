@@ -282,8 +282,9 @@ fn replaying_a_pnet_tape_is_exact_on_libtorch_too() {
     }
 }
 
-/// The episode's target values, computed once per transition in batches of
-/// 100, are the plain loop's per-minibatch values on libtorch too.
+/// The episode's target values, computed once per transition in batches
+/// composed otherwise than the minibatches, are the plain loop's
+/// per-minibatch values on libtorch too.
 #[test]
 fn cached_target_values_equal_the_plain_loops_on_libtorch_too() {
     tch::set_num_threads(2);
