@@ -167,8 +167,18 @@ def to_frames(u8, memory_format) -> torch.Tensor:
     return x.contiguous(memory_format=memory_format)
 
 
+# --bf16: the step's forward ops under CPU autocast (bf16 convs and matmuls,
+# f32 weights and optimisers), to measure what oneDNN's bf16 kernels give.
+BF16 = False
+
+
 def train_step(nets, opts, mb, memory_format):
     """One learning-phase minibatch: Pnet SGD, Pnet rewards, both Qnet streams."""
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=BF16):
+        train_step_f32(nets, opts, mb, memory_format)
+
+
+def train_step_f32(nets, opts, mb, memory_format):
     pnet, qnet, target = nets
     pnet_opt, rms = opts
     # u8 -> f32 at step time, as on the Rust side.
@@ -229,6 +239,8 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--channels-last", action="store_true",
                     help="run nets and inputs in torch.channels_last memory format")
+    ap.add_argument("--bf16", action="store_true",
+                    help="the step under torch.autocast('cpu', bfloat16): a probe of oneDNN's bf16 kernels")
     ap.add_argument("--episode", action="store_true", help="time a whole learning phase (see above)")
     ap.add_argument("--replays", type=int, default=10)
     ap.add_argument("--minibuffer", type=int, default=2000)
@@ -237,6 +249,8 @@ def main():
     args = ap.parse_args()
 
     torch.set_num_threads(args.threads)
+    global BF16
+    BF16 = args.bf16
     torch.manual_seed(1)
     size = args.frame_size
     side = trunk_side(size)
@@ -307,7 +321,7 @@ def main():
 
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
     layout = ", channels_last" if args.channels_last else ""
-    print(f"backend            pytorch {torch.__version__} (threads {torch.get_num_threads()}{layout})")
+    print(f"backend            pytorch {torch.__version__} (threads {torch.get_num_threads()}{layout}{', bf16 autocast' if BF16 else ''})")
     print(f"frame size         {size}")
     print(f"minibatch          {BATCH}, {args.minibatches} minibatches")
     print(f"training           {transitions / secs:.1f} transitions/s ({transitions} transitions in {secs:.2f} s)")

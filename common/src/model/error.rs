@@ -29,6 +29,9 @@ pub enum ModelError {
     #[error("states in one batch must share the frame size {expected}, found {found}")]
     MixedFrameSize { expected: usize, found: usize },
 
+    #[error("frames that cannot be a network input: {0}")]
+    BadFrames(String),
+
     #[error(transparent)]
     Candle(#[from] candle_core::Error),
 }

@@ -15,7 +15,8 @@ use super::{BackendState, LearnerBackend};
 use crate::config::{AdamConfig, PnetLoss, RmsPropConfig};
 use crate::error::{LearnerError, Result};
 use crate::replay_memory::Transition;
-use hri_common::model::{NetKind, NetParams, Stream, TensorMap, TrunkDims};
+use hri_common::model::input::{write_frames, FrameLayout, FRAME_SCALE};
+use hri_common::model::{Modality, NetKind, NetParams, Stream, TensorMap, TrunkDims};
 use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
 use nets::{host, pnet_logits, q_values, rows, Net};
 use tch::{Device, Kind, Tensor};
@@ -178,19 +179,38 @@ impl TchBackend {
                 s.frame_size, s.frame_size
             )));
         }
-        let mut bytes = Vec::with_capacity(states.len() * State::plane_len(size));
-        for s in states {
-            bytes.extend_from_slice(if depth { &s.depth } else { &s.gray });
+        let modality = if depth { Modality::Depth } else { Modality::Gray };
+        let (b, c, s) = (states.len() as i64, hri_common::FRAMES_PER_STATE as i64, size as i64);
+        if self.device != Device::Cpu {
+            // To the device as u8, a quarter of the bytes, and converted there.
+            let mut bytes = Vec::with_capacity(states.len() * State::plane_len(size));
+            for st in states {
+                bytes.extend_from_slice(if depth { &st.depth } else { &st.gray });
+            }
+            let x = Tensor::f_from_slice(&bytes)?.f_reshape([b, c, s, s])?.to_device(self.device);
+            let mut x = x.f_to_kind(Kind::Float)?;
+            let _ = x.f_mul_scalar_(FRAME_SCALE as f64)?;
+            return Ok(x);
         }
-        let shape = [states.len() as i64, hri_common::FRAMES_PER_STATE as i64, size as i64, size as i64];
-        let mut x = Tensor::f_from_slice(&bytes)?.f_reshape(shape)?.to_device(self.device);
+        // On the CPU, the bytes are written once, as f32 in the nets' layout,
+        // straight into the tensor's memory (`write_frames`).
+        let (layout, shape) = if self.channels_last {
+            (FrameLayout::ChannelsLast, [b, s, s, c])
+        } else {
+            (FrameLayout::Nchw, [b, c, s, s])
+        };
+        let mut x = Tensor::f_empty(shape, (Kind::Float, Device::Cpu))?;
+        let len = states.len() * State::plane_len(size);
+        {
+            // SAFETY: `x` was just made, contiguous, of `len` f32s, and nothing
+            // else refers to its storage; the slice is dropped before `x` is used.
+            let out = unsafe { std::slice::from_raw_parts_mut(x.data_ptr() as *mut f32, len) };
+            write_frames(states, modality, layout, out)?;
+        }
         if self.channels_last {
-            // Reordered as u8, a quarter of the bytes of f32; the conversion keeps the layout.
-            x = nets::channels_last(&x)?;
+            // [B, S, S, 8] viewed as [B, 8, S, S]: exactly channels-last strides.
+            x = x.f_permute([0, 3, 1, 2])?;
         }
-        // The same scaling as `hri_common::model::input::frames_tensor`: u8 * (1/255) in f32.
-        let mut x = x.f_to_kind(Kind::Float)?;
-        let _ = x.f_mul_scalar_((1.0f32 / 255.0) as f64)?;
         Ok(x)
     }
 

@@ -332,3 +332,31 @@ fn adam_steps_of_pnet_agree() {
         assert!(compare(&fresh, &a, false).0 > 1e-4, "Adam moved no weight");
     }
 }
+
+/// The upload writes each frame byte once, as f32 in the layout's order;
+/// libtorch's own conversion (u8 tensor, cast, scale by 1/255) must give the
+/// same values bit for bit, in the layout the nets are stored in.
+#[test]
+fn frames_written_in_one_pass_equal_libtorchs_own_conversion_bit_for_bit() {
+    tch::set_num_threads(2);
+    let memory = InMemoryReplay::from_steps(steps(12, 5)).unwrap();
+    let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+    let refs: Vec<&Transition> = batch.iter().collect();
+    for layout in LAYOUTS {
+        let tch = TchBackend::with_layout(SIZE, 7, Device::Cpu, layout).unwrap();
+        let tb = tch.upload(&refs).unwrap();
+        for (name, got, depth) in [("gray", &tb.gray, false), ("depth", &tb.depth, true)] {
+            let bytes: Vec<u8> = refs
+                .iter()
+                .flat_map(|t| if depth { t.state.depth.iter() } else { t.state.gray.iter() }.copied())
+                .collect();
+            let want = Tensor::from_slice(&bytes)
+                .reshape([refs.len() as i64, hri_common::FRAMES_PER_STATE as i64, SIZE as i64, SIZE as i64])
+                .to_kind(tch::Kind::Float)
+                * (1.0f32 / 255.0) as f64;
+            assert_eq!(got.size(), want.size(), "{layout:?} {name}");
+            assert!(got.equal(&want), "{layout:?}: the {name} frames differ from libtorch's conversion");
+            assert_layout(layout, &[(name, got)]);
+        }
+    }
+}
