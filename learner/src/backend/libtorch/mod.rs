@@ -67,25 +67,65 @@ impl TchLayout {
     /// (channels-last is measured on the CPU only). Other values are warned
     /// about and leave the default.
     pub fn for_device(device: Device) -> TchLayout {
-        let value = std::env::var(CHANNELS_LAST_ENV).ok();
-        let opted_out = match value.as_deref() {
-            None | Some("1") => false,
-            Some("0") => true,
-            Some(other) => {
-                tracing::warn!(value = other, "{CHANNELS_LAST_ENV} takes 0 (NCHW) or 1 (channels-last); ignored");
-                false
-            }
-        };
+        let value = env_switch(CHANNELS_LAST_ENV, "0 (NCHW) or 1 (channels-last)");
         if device != Device::Cpu {
             if value.is_some() {
                 tracing::warn!("{CHANNELS_LAST_ENV} applies to the CPU only; CUDA runs NCHW");
             }
             return TchLayout::Nchw;
         }
-        if opted_out {
-            TchLayout::Nchw
-        } else {
-            TchLayout::ChannelsLast
+        match value {
+            Some(false) => TchLayout::Nchw,
+            _ => TchLayout::ChannelsLast,
+        }
+    }
+}
+
+/// `HRI_TCH_BF16=1` opts in to bfloat16 convolutions and linear layers.
+pub const BF16_ENV: &str = "HRI_TCH_BF16";
+
+/// What the nets' convolutions and linear layers compute in.
+///
+/// `Bf16` is what PyTorch's CPU autocast does: each conv and linear casts
+/// its input, weight and bias to bfloat16 (a differentiable cast), the
+/// outputs are cast back to f32, and the weights, gradients and RMSprop or
+/// SGD state stay f32. On a CPU with AVX512_BF16, oneDNN then runs bf16
+/// kernels. It is opt-in only: bfloat16 keeps 8 bits of mantissa, so losses,
+/// rewards and the learned policy differ from f32 runs (BENCHMARKS.md
+/// measures by how much on the `quick` report).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TchPrecision {
+    F32,
+    Bf16,
+}
+
+impl TchPrecision {
+    /// F32 unless `HRI_TCH_BF16=1`; other values are warned about and leave f32.
+    pub fn from_env() -> TchPrecision {
+        match env_switch(BF16_ENV, "0 (f32, the default) or 1 (bfloat16)") {
+            Some(true) => TchPrecision::Bf16,
+            _ => TchPrecision::F32,
+        }
+    }
+
+    fn kind(self) -> Kind {
+        match self {
+            TchPrecision::F32 => Kind::Float,
+            TchPrecision::Bf16 => Kind::BFloat16,
+        }
+    }
+}
+
+/// An on/off environment switch: `Some(false)` for `0`, `Some(true)` for `1`,
+/// `None` when unset or (with a warning naming `takes`) any other value.
+fn env_switch(name: &str, takes: &str) -> Option<bool> {
+    match std::env::var(name).ok().as_deref() {
+        None => None,
+        Some("0") => Some(false),
+        Some("1") => Some(true),
+        Some(other) => {
+            tracing::warn!(value = other, "{name} takes {takes}; ignored");
+            None
         }
     }
 }
@@ -94,6 +134,7 @@ impl TchLayout {
 pub struct TchBackend {
     device: Device,
     channels_last: bool,
+    precision: TchPrecision,
     pnet: Net,
     qnet: Net,
     target: Net,
@@ -128,21 +169,38 @@ impl TchBackend {
     /// ([`TchLayout::for_device`]), initialised from `seed` exactly as
     /// [`super::candle::CandleBackend::new`] initialises them.
     pub fn new(frame_size: usize, seed: u64, device: Device) -> Result<TchBackend> {
-        TchBackend::with_layout(frame_size, seed, device, TchLayout::for_device(device))
+        TchBackend::with_options(frame_size, seed, device, TchLayout::for_device(device), TchPrecision::from_env())
     }
 
-    /// As [`TchBackend::new`], in `layout`.
+    /// As [`TchBackend::new`], in `layout`, in f32.
     pub fn with_layout(frame_size: usize, seed: u64, device: Device, layout: TchLayout) -> Result<TchBackend> {
+        TchBackend::with_options(frame_size, seed, device, layout, TchPrecision::F32)
+    }
+
+    /// As [`TchBackend::new`], in `layout`, computing in `precision`.
+    pub fn with_options(
+        frame_size: usize,
+        seed: u64,
+        device: Device,
+        layout: TchLayout,
+        precision: TchPrecision,
+    ) -> Result<TchBackend> {
         let dims = TrunkDims::new(frame_size)?;
         let cl = layout == TchLayout::ChannelsLast;
         let pnet = NetParams::new(NetKind::Pnet, dims, seed.wrapping_mul(2))?.export()?;
         let qnet = NetParams::new(NetKind::Qnet, dims, seed.wrapping_mul(2).wrapping_add(1))?.export()?;
-        let qnet_net = Net::from_map(NetKind::Qnet, &dims, &qnet, device, true, cl, "initial qnet")?;
+        let net = |kind, map, trainable, what| -> Result<Net> {
+            let mut n = Net::from_map(kind, &dims, map, device, trainable, cl, what)?;
+            n.compute = precision.kind();
+            Ok(n)
+        };
+        let qnet_net = net(NetKind::Qnet, &qnet, true, "initial qnet")?;
         Ok(TchBackend {
             device,
             channels_last: cl,
-            pnet: Net::from_map(NetKind::Pnet, &dims, &pnet, device, true, cl, "initial pnet")?,
-            target: Net::from_map(NetKind::Qnet, &dims, &qnet, device, false, cl, "initial qnet")?,
+            precision,
+            pnet: net(NetKind::Pnet, &pnet, true, "initial pnet")?,
+            target: net(NetKind::Qnet, &qnet, false, "initial qnet")?,
             g: zeros(&qnet_net)?,
             g2: zeros(&qnet_net)?,
             pnet_adam: None,
@@ -232,10 +290,13 @@ impl LearnerBackend for TchBackend {
     type Batch = TchBatch;
 
     fn name(&self) -> &'static str {
-        match (self.device, self.channels_last) {
-            (Device::Cpu, false) => "tch-cpu",
-            (Device::Cpu, true) => "tch-cpu-channels-last",
-            _ => "tch-cuda",
+        match (self.device, self.channels_last, self.precision) {
+            (Device::Cpu, false, TchPrecision::F32) => "tch-cpu",
+            (Device::Cpu, true, TchPrecision::F32) => "tch-cpu-channels-last",
+            (Device::Cpu, false, TchPrecision::Bf16) => "tch-cpu-bf16",
+            (Device::Cpu, true, TchPrecision::Bf16) => "tch-cpu-channels-last-bf16",
+            (_, _, TchPrecision::F32) => "tch-cuda",
+            (_, _, TchPrecision::Bf16) => "tch-cuda-bf16",
         }
     }
 

@@ -17,6 +17,9 @@ pub struct Net {
     pub names: Vec<String>,
     pub tensors: Vec<Tensor>,
     index: HashMap<String, usize>,
+    /// What its convolutions and linear layers compute in: `Kind::Float`, or
+    /// `Kind::BFloat16` (`super::TchPrecision`); the tensors stay f32.
+    pub compute: Kind,
 }
 
 impl Net {
@@ -46,7 +49,7 @@ impl Net {
             names.push(name);
         }
         let index = names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
-        Ok(Net { kind, frame_size: dims.frame_size, names, tensors, index })
+        Ok(Net { kind, frame_size: dims.frame_size, names, tensors, index, compute: Kind::Float })
     }
 
     pub fn get(&self, name: &str) -> &Tensor {
@@ -112,11 +115,30 @@ pub fn rows<const N: usize>(t: &Tensor) -> Result<Vec<[f32; N]>> {
     Ok(h.data.chunks(N).map(|r| std::array::from_fn(|i| r[i])).collect())
 }
 
+/// `t` in the net's compute precision: a differentiable cast, so that the
+/// gradients reach the f32 weights, as under PyTorch's autocast.
+fn cast(net: &Net, t: &Tensor) -> Result<Tensor> {
+    if t.kind() == net.compute {
+        Ok(t.shallow_clone())
+    } else {
+        Ok(t.f_to_kind(net.compute)?)
+    }
+}
+
+/// A net's output as f32, whatever it computed in.
+fn output(t: Tensor) -> Result<Tensor> {
+    if t.kind() == Kind::Float {
+        Ok(t)
+    } else {
+        Ok(t.f_to_kind(Kind::Float)?)
+    }
+}
+
 fn conv(net: &Net, prefix: &str, layer: &str, x: &Tensor, stride: usize, padding: usize) -> Result<Tensor> {
-    let w = net.get(&format!("{prefix}{layer}.weight"));
-    let b = net.get(&format!("{prefix}{layer}.bias"));
+    let w = cast(net, net.get(&format!("{prefix}{layer}.weight")))?;
+    let b = cast(net, net.get(&format!("{prefix}{layer}.bias")))?;
     let (s, p) = (stride as i64, padding as i64);
-    Ok(x.f_conv2d(w, Some(b), [s, s], [p, p], [1, 1], 1)?)
+    Ok(cast(net, x)?.f_conv2d(&w, Some(&b), [s, s], [p, p], [1, 1], 1)?)
 }
 
 fn pool(x: &Tensor) -> Result<Tensor> {
@@ -124,7 +146,9 @@ fn pool(x: &Tensor) -> Result<Tensor> {
 }
 
 fn linear(net: &Net, name: &str, x: &Tensor) -> Result<Tensor> {
-    Ok(x.f_linear(net.get(&format!("{name}.weight")), Some(net.get(&format!("{name}.bias"))))?)
+    let w = cast(net, net.get(&format!("{name}.weight")))?;
+    let b = cast(net, net.get(&format!("{name}.bias")))?;
+    Ok(cast(net, x)?.f_linear(&w, Some(&b))?)
 }
 
 /// C1 → ReLU → S1 → C2 → ReLU → S2 → C3 → ReLU → S3, flattened.
@@ -138,7 +162,7 @@ fn trunk(net: &Net, prefix: &str, x: &Tensor) -> Result<Tensor> {
 /// One Qnet stream (`prefix` `gray.` or `depth.`): frames `[B, 8, S, S]` → q-values `[B, 4]`.
 pub fn q_values(net: &Net, prefix: &str, frames: &Tensor) -> Result<Tensor> {
     let h = linear(net, &format!("{prefix}fc1"), &trunk(net, prefix, frames)?)?.f_relu()?;
-    linear(net, &format!("{prefix}out"), &h)
+    output(linear(net, &format!("{prefix}out"), &h)?)
 }
 
 /// Pnet's event logits `[B, 3]` for gray frames and one-hot actions.
@@ -147,5 +171,5 @@ pub fn pnet_logits(net: &Net, gray: &Tensor, actions_one_hot: &Tensor) -> Result
     let action = linear(net, "ac1", actions_one_hot)?.f_relu()?;
     let h = Tensor::f_cat(&[image, action], 1)?.f_relu()?;
     let h = linear(net, "fc2", &h)?.f_relu()?;
-    linear(net, "fc3", &h)
+    output(linear(net, "fc3", &h)?)
 }

@@ -360,3 +360,45 @@ fn frames_written_in_one_pass_equal_libtorchs_own_conversion_bit_for_bit() {
         }
     }
 }
+
+/// `HRI_TCH_BF16=1`'s backend: the same nets computed in bfloat16. Its outputs
+/// must stay near f32's (bfloat16 keeps 8 mantissa bits) without being equal
+/// to them, and a step must leave the weights and optimiser state in f32.
+#[test]
+fn bf16_computes_in_bfloat16_near_f32_and_keeps_f32_weights() {
+    use super::TchPrecision;
+    tch::set_num_threads(2);
+    let memory = InMemoryReplay::from_steps(steps(12, 8)).unwrap();
+    let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
+    let refs: Vec<&Transition> = batch.iter().collect();
+    let cfg = crate::RmsPropConfig::default();
+    let targets = vec![0.5f32; refs.len()];
+    for layout in LAYOUTS {
+        let mut f32s = TchBackend::with_options(SIZE, 7, Device::Cpu, layout, TchPrecision::F32).unwrap();
+        let mut bf16 = TchBackend::with_options(SIZE, 7, Device::Cpu, layout, TchPrecision::Bf16).unwrap();
+        assert!(bf16.name().ends_with("-bf16") && !f32s.name().ends_with("-bf16"), "{}", bf16.name());
+        let (fb, bb) = (f32s.upload(&refs).unwrap(), bf16.upload(&refs).unwrap());
+        let p = max_abs_diff(&flat(&f32s.pnet_predict(&fb).unwrap()), &flat(&bf16.pnet_predict(&bb).unwrap()));
+        let qf = f32s.qnet_step(Stream::Gray, &fb, &targets, 1.0, &cfg).unwrap();
+        let qb = bf16.qnet_step(Stream::Gray, &bb, &targets, 1.0, &cfg).unwrap();
+        let scale = flat(&qf).iter().fold(0f32, |m, v| m.max(v.abs()));
+        let q = max_abs_diff(&flat(&qf), &flat(&qb));
+        eprintln!("{layout:?}: Pnet probabilities differ by {p:.2e}, q-values by {q:.2e} of {scale:.2e}");
+        assert!(p > 0.0 && q > 0.0, "{layout:?}: bf16 gave f32's exact outputs; is it computing in bf16?");
+        assert!(p <= 2e-3, "{layout:?}: bf16 Pnet probabilities differ from f32's by {p}");
+        assert!(q <= 2e-2 * scale, "{layout:?}: bf16 q-values differ from f32's by {q} of {scale}");
+        for (name, t) in bf16.qnet.names.iter().zip(&bf16.qnet.tensors) {
+            assert_eq!(t.kind(), tch::Kind::Float, "{name}");
+            if name.starts_with("gray.") {
+                assert_eq!(t.grad().kind(), tch::Kind::Float, "{name}'s gradient");
+            }
+        }
+        assert!(bf16.g2.iter().all(|g| g.kind() == tch::Kind::Float));
+        let (sf, sb) = (f32s.export_state().unwrap(), bf16.export_state().unwrap());
+        let (d, at) = compare(&sf.qnet, &sb.qnet, false);
+        eprintln!("{layout:?}: Qnet after one step differs by {d:.2e} ({at})");
+        // Measured at 100x100 in both layouts: 6.3e-5 (Pnet 1.1e-4, q-values
+        // 0.4% of their largest); RMSprop's first step moves a weight 1.2e-3.
+        assert!(d > 0.0 && d <= 5e-4, "{layout:?}: Qnet after a bf16 step differs from f32's by {d} ({at})");
+    }
+}
