@@ -34,6 +34,29 @@
 
 use super::conv::{for_each_sample, matmul, with_scratch, Dims, Mat};
 
+/// `dst[j] = src[s*j + rx]`: one phase's share of an input row.
+///
+/// The stride is a constant for the strides the nets use (C1's 3, and 2),
+/// so that the compiler turns the strided reads into vector shuffles: the
+/// generic loop ran at about 3 cycles a value, and the split was 17% of the
+/// candle training step.
+fn deal(s: usize, rx: usize, src: &[f32], dst: &mut [f32]) {
+    fn fixed<const S: usize>(rx: usize, src: &[f32], dst: &mut [f32]) {
+        for (d, chunk) in dst.iter_mut().zip(src.chunks_exact(S)) {
+            *d = chunk[rx];
+        }
+    }
+    match s {
+        3 => fixed::<3>(rx, src, dst),
+        2 => fixed::<2>(rx, src, dst),
+        _ => {
+            for (d, chunk) in dst.iter_mut().zip(src.chunks_exact(s)) {
+                *d = chunk[rx];
+            }
+        }
+    }
+}
+
 /// The shapes of the phase route for one call, or `None` where it does not apply.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Phases {
@@ -101,10 +124,9 @@ impl Phases {
                         }
                     }
                     let src = &in_row[s * inner.start - d.pad..];
-                    for (j, chunk) in inner.clone().zip(src.chunks_exact(s)) {
-                        for (rx, v) in chunk.iter().enumerate() {
-                            phases[rows + rx * plane + j] = *v;
-                        }
+                    for rx in 0..s {
+                        let dst = &mut phases[rows + rx * plane..][inner.clone()];
+                        deal(s, rx, src, dst);
                     }
                 }
             }
