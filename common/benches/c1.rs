@@ -50,6 +50,7 @@ fn main() {
     let x = input(batch);
     let x1 = input(1);
     println!("gemm kernels          {}", gemm_kernels());
+    println!("own kernels           {}", hri_common::model::simd::kernel_width());
     for (name, route) in [("phases", ConvRoute::Fastest), ("patch matrix", ConvRoute::PatchMatrix)] {
         let conv = |x: &Tensor| conv2d_by(x, w.as_tensor(), C1_GEOMETRY, route).unwrap();
         let fwd = fastest_ms(reps, || {

@@ -199,6 +199,7 @@ fn main() {
         "gemm kernels       {} (what gemm's runtime dispatch picks for candle)",
         hri_common::model::conv::gemm_kernels()
     );
+    println!("own kernels        {} (im2col, C1's split, pooling)", hri_common::model::simd::kernel_width());
     println!(
         "targets            {}",
         if plain_targets { "plain: every minibatch's next states" } else { "once per transition and phase" }

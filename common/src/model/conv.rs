@@ -22,6 +22,7 @@
 //! candle's autograd already differentiates correctly.
 
 use super::conv_phases::Phases;
+use super::simd::simd_kernel;
 use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor};
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -140,6 +141,7 @@ pub(super) fn with_scratch<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
     r
 }
 
+simd_kernel! {
 /// Writes rows `positions` of the patch matrix of one sample `x` (`[C, H, W]`)
 /// into `cols`, row-major: one row per output position, holding its C x KH x KW
 /// input patch.
@@ -148,15 +150,17 @@ pub(super) fn with_scratch<R>(f: impl FnOnce(&mut Vec<f32>) -> R) -> R {
 /// contiguous copy from the input and, measured with the `gemm` crate here,
 /// run C1's product at 34 instead of 20 GFLOPS on one core.
 fn im2col(d: &Dims, x: &[f32], positions: std::ops::Range<usize>, cols: &mut [f32]) {
-    // The paper's kernels are 9 and 5 wide: with the width known at compile time
+    // The paper's kernels are 9, 5 and 4 wide: with the width known at compile time
     // each patch row is a few register moves instead of a call to memcpy
     // (which made im2col cost more than the product itself).
     match d.kw {
         9 => im2col_kw::<9>(d, x, positions, cols),
         5 => im2col_kw::<5>(d, x, positions, cols),
+        4 => im2col_kw::<4>(d, x, positions, cols),
         3 => im2col_kw::<3>(d, x, positions, cols),
         _ => im2col_kw::<0>(d, x, positions, cols),
     }
+}
 }
 
 /// [`im2col`] for kernels `KW` wide (`KW == 0`: any width, read from `d`).
@@ -164,11 +168,32 @@ fn im2col(d: &Dims, x: &[f32], positions: std::ops::Range<usize>, cols: &mut [f3
 fn im2col_kw<const KW: usize>(d: &Dims, x: &[f32], positions: std::ops::Range<usize>, cols: &mut [f32]) {
     let k = d.k();
     let kw = if KW == 0 { d.kw } else { KW };
-    for (r, pos) in positions.enumerate() {
+    let (plane_len, n) = (d.h * d.w, positions.len());
+    for (row, pos) in cols[..n * k].chunks_exact_mut(k).zip(positions) {
         let (oy, ox) = (pos / d.ow, pos % d.ow);
-        let row = &mut cols[r * k..][..k];
-        // Input columns ix = x0 + kx, kx in 0..KW, of this output position.
+        let y0 = (oy * d.stride) as isize - d.pad as isize;
         let x0 = (ox * d.stride) as isize - d.pad as isize;
+        if y0 >= 0 && x0 >= 0 && y0 as usize + d.kh <= d.h && x0 as usize + kw <= d.w {
+            // The whole patch inside the input (every patch of the stride-1,
+            // unpadded C2 and C3): each kernel row a fixed-size copy, with no
+            // per-row index arithmetic.
+            let corner = y0 as usize * d.w + x0 as usize;
+            for (c, patch) in row.chunks_exact_mut(d.kh * kw).enumerate() {
+                let rows = x[c * plane_len + corner..].chunks(d.w);
+                if KW == 0 {
+                    for (seg, src) in patch.chunks_exact_mut(kw).zip(rows) {
+                        seg.copy_from_slice(&src[..kw]);
+                    }
+                } else {
+                    let (segs, _) = patch.as_chunks_mut::<KW>();
+                    for (seg, src) in segs.iter_mut().zip(rows) {
+                        *seg = src[..KW].try_into().expect("a slice of KW values");
+                    }
+                }
+            }
+            continue;
+        }
+        // Input columns ix = x0 + kx, kx in 0..KW, of this output position.
         let inside = x0 >= 0 && x0 as usize + kw <= d.w;
         for c in 0..d.c {
             let plane = &x[c * d.h * d.w..(c + 1) * d.h * d.w];
@@ -202,6 +227,7 @@ fn im2col_kw<const KW: usize>(d: &Dims, x: &[f32], positions: std::ops::Range<us
     }
 }
 
+simd_kernel! {
 /// Adds the `[L, K]` patch-matrix gradient `cols` of one sample back into `dx` (`[C, H, W]`).
 fn col2im_add(d: &Dims, cols: &[f32], dx: &mut [f32]) {
     let k = d.k();
@@ -209,6 +235,20 @@ fn col2im_add(d: &Dims, cols: &[f32], dx: &mut [f32]) {
         for ox in 0..d.ow {
             let row = &cols[(oy * d.ow + ox) * k..][..k];
             let x0 = (ox * d.stride) as isize - d.pad as isize;
+            let y0 = (oy * d.stride) as isize - d.pad as isize;
+            if y0 >= 0 && x0 >= 0 && y0 as usize + d.kh <= d.h && x0 as usize + d.kw <= d.w {
+                // The whole patch inside the input, as in `im2col`.
+                let corner = y0 as usize * d.w + x0 as usize;
+                for (c, patch) in row.chunks_exact(d.kh * d.kw).enumerate() {
+                    let rows = dx[c * d.h * d.w + corner..].chunks_mut(d.w);
+                    for (seg, dst) in patch.chunks_exact(d.kw).zip(rows) {
+                        for (v, g) in dst[..d.kw].iter_mut().zip(seg) {
+                            *v += g;
+                        }
+                    }
+                }
+                continue;
+            }
             for c in 0..d.c {
                 let plane = &mut dx[c * d.h * d.w..(c + 1) * d.h * d.w];
                 for ky in 0..d.kh {
@@ -218,6 +258,13 @@ fn col2im_add(d: &Dims, cols: &[f32], dx: &mut [f32]) {
                     }
                     let seg = &row[(c * d.kh + ky) * d.kw..][..d.kw];
                     let in_row = &mut plane[iy as usize * d.w..(iy as usize + 1) * d.w];
+                    if x0 >= 0 && x0 as usize + d.kw <= d.w {
+                        // The whole kernel row inside the input: no column checks.
+                        for (v, g) in in_row[x0 as usize..][..d.kw].iter_mut().zip(seg) {
+                            *v += g;
+                        }
+                        continue;
+                    }
                     for (kx, g) in seg.iter().enumerate() {
                         let ix = x0 + kx as isize;
                         if ix >= 0 && (ix as usize) < d.w {
@@ -229,7 +276,9 @@ fn col2im_add(d: &Dims, cols: &[f32], dx: &mut [f32]) {
         }
     }
 }
+}
 
+simd_kernel! {
 /// `dst[c, l] = src[l, c]` for a `[rows, cols]` row-major `src`.
 fn transpose_into(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
     for (r, src_row) in src.chunks_exact(cols).enumerate().take(rows) {
@@ -237,6 +286,7 @@ fn transpose_into(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
             dst[c * rows + r] = *v;
         }
     }
+}
 }
 
 /// A row-major matrix view for [`matmul`]: `rows x cols`, element (i, j) at `i*rs + j*cs`.

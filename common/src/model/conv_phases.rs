@@ -33,25 +33,81 @@
 //! whose gradient nothing needs.
 
 use super::conv::{for_each_sample, matmul, with_scratch, Dims, Mat};
+use super::simd::simd_kernel;
 
-/// `dst[j] = src[s*j + rx]`: one phase's share of an input row.
-///
-/// The stride is a constant for the strides the nets use (C1's 3, and 2),
-/// so that the compiler turns the strided reads into vector shuffles: the
-/// generic loop ran at about 3 cycles a value, and the split was 17% of the
-/// candle training step.
-fn deal(s: usize, rx: usize, src: &[f32], dst: &mut [f32]) {
-    fn fixed<const S: usize>(rx: usize, src: &[f32], dst: &mut [f32]) {
-        for (d, chunk) in dst.iter_mut().zip(src.chunks_exact(S)) {
-            *d = chunk[rx];
+simd_kernel! {
+/// [`Phases::split`], compiled per vector width ([`super::simd`]).
+fn split_phases(p: &Phases, x: &[f32], phases: &mut [f32]) {
+    let (d, s, pw) = (&p.d, p.d.stride, p.pw);
+    let plane = p.plane();
+    // Phase column j of phase rx reads input column s*j + rx - pad; for j
+    // in `inner` every rx is inside the input, so no check is needed there.
+    let start = d.pad.div_ceil(s).min(pw);
+    let inner = start..((d.w + d.pad) / s).clamp(start, pw);
+    for c in 0..d.c {
+        let input = &x[c * d.h * d.w..(c + 1) * d.h * d.w];
+        for ry in 0..s {
+            for i in 0..p.ph {
+                // Phase rx's row i starts at rows + rx * plane.
+                let rows = (c * s + ry) * s * plane + i * pw;
+                let iy = (s * i + ry) as isize - d.pad as isize;
+                if iy < 0 || iy as usize >= d.h {
+                    for rx in 0..s {
+                        phases[rows + rx * plane..][..pw].fill(0.0);
+                    }
+                    continue;
+                }
+                let in_row = &input[iy as usize * d.w..(iy as usize + 1) * d.w];
+                for j in (0..inner.start).chain(inner.end..pw) {
+                    for rx in 0..s {
+                        let ix = (s * j + rx) as isize - d.pad as isize;
+                        let v = if ix >= 0 && (ix as usize) < d.w { in_row[ix as usize] } else { 0.0 };
+                        phases[rows + rx * plane + j] = v;
+                    }
+                }
+                let src = &in_row[s * inner.start - d.pad..];
+                deal(s, src, &mut phases[rows..], plane, inner.clone());
+            }
         }
     }
+}
+}
+
+/// Deals an input row out to its `s` phase rows: `phase rx`'s columns
+/// `cols` get `src[s*j + rx]` (`j` counted from `cols.start`), where phase
+/// `rx`'s row starts `rx * plane` into `rows`.
+///
+/// For the strides the nets use (C1's 3, and 2) all `s` rows are written
+/// in one loop over `[f32; s]` chunks, without bounds checks, which the
+/// compiler vectorises as interleaved loads. A loop per phase row, reading
+/// every `s`th value, compiled to gathers (`vgatherqps`) and indexed loops to
+/// scalar stores, and the split took 11-18% of the candle training step.
+#[inline(always)]
+fn deal(s: usize, src: &[f32], rows: &mut [f32], plane: usize, cols: std::ops::Range<usize>) {
+    let n = cols.len();
+    let rows = &mut rows[cols.start..];
     match s {
-        3 => fixed::<3>(rx, src, dst),
-        2 => fixed::<2>(rx, src, dst),
+        3 => {
+            let (r0, rest) = rows.split_at_mut(plane);
+            let (r1, r2) = rest.split_at_mut(plane);
+            let (values, _) = src.as_chunks::<3>();
+            for (((a, b), c), v) in r0[..n].iter_mut().zip(&mut r1[..n]).zip(&mut r2[..n]).zip(values) {
+                (*a, *b, *c) = (v[0], v[1], v[2]);
+            }
+        }
+        2 => {
+            let (r0, r1) = rows.split_at_mut(plane);
+            let (values, _) = src.as_chunks::<2>();
+            for ((a, b), v) in r0[..n].iter_mut().zip(&mut r1[..n]).zip(values) {
+                (*a, *b) = (v[0], v[1]);
+            }
+        }
         _ => {
-            for (d, chunk) in dst.iter_mut().zip(src.chunks_exact(s)) {
-                *d = chunk[rx];
+            for rx in 0..s {
+                let dst = &mut rows[rx * plane..][..n];
+                for (d, chunk) in dst.iter_mut().zip(src.chunks_exact(s)) {
+                    *d = chunk[rx];
+                }
             }
         }
     }
@@ -96,41 +152,7 @@ impl Phases {
     /// Each padded input row `s*i + ry` is read once, front to back, and
     /// dealt out to the `s` phase rows `(ry, rx)` of row `i`.
     fn split(&self, x: &[f32], phases: &mut [f32]) {
-        let (d, s, pw) = (&self.d, self.d.stride, self.pw);
-        let plane = self.plane();
-        // Phase column j of phase rx reads input column s*j + rx - pad; for j
-        // in `inner` every rx is inside the input, so no check is needed there.
-        let start = d.pad.div_ceil(s).min(pw);
-        let inner = start..((d.w + d.pad) / s).clamp(start, pw);
-        for c in 0..d.c {
-            let input = &x[c * d.h * d.w..(c + 1) * d.h * d.w];
-            for ry in 0..s {
-                for i in 0..self.ph {
-                    // Phase rx's row i starts at rows + rx * plane.
-                    let rows = (c * s + ry) * s * plane + i * pw;
-                    let iy = (s * i + ry) as isize - d.pad as isize;
-                    if iy < 0 || iy as usize >= d.h {
-                        for rx in 0..s {
-                            phases[rows + rx * plane..][..pw].fill(0.0);
-                        }
-                        continue;
-                    }
-                    let in_row = &input[iy as usize * d.w..(iy as usize + 1) * d.w];
-                    for j in (0..inner.start).chain(inner.end..pw) {
-                        for rx in 0..s {
-                            let ix = (s * j + rx) as isize - d.pad as isize;
-                            let v = if ix >= 0 && (ix as usize) < d.w { in_row[ix as usize] } else { 0.0 };
-                            phases[rows + rx * plane + j] = v;
-                        }
-                    }
-                    let src = &in_row[s * inner.start - d.pad..];
-                    for rx in 0..s {
-                        let dst = &mut phases[rows + rx * plane..][inner.clone()];
-                        deal(s, rx, src, dst);
-                    }
-                }
-            }
-        }
+        split_phases(self, x, phases)
     }
 
     /// The kernel `[OC, C, K, K]` as `kb²` matrices `W_ab` `[OC, Q]`, in (a, b) order.
@@ -186,24 +208,24 @@ impl Phases {
                 buf.resize(q * plane + n * d.oc, 0.0);
                 let (phases, acc) = buf.split_at_mut(q * plane);
                 self.split(&x[i * d.in_len()..(i + 1) * d.in_len()], phases);
-                // acc[p][oc] accumulates the kb² shifted products, as [n, OC] =
-                // phases^T [n, Q] x W_ab^T [Q, OC]: the positions are gemm's m,
-                // contiguous in the phases, so they load as vectors unpacked.
+                // acc[oc][p] accumulates the kb² shifted products, as the
+                // column-major [n, OC] = phases^T [n, Q] x W_ab^T [Q, OC]: the
+                // positions are gemm's m, contiguous in the phases, so gemm's
+                // widest kernels run over them (with OC = 16 as m, only its
+                // one-vector kernel could, at a fraction of the speed).
                 for a in 0..kb {
                     for b in 0..kb {
                         let block = (a * kb + b) * d.oc * q;
-                        let lhs = Mat { ptr: packed[block..].as_ptr(), rs: q as isize, cs: 1 };
-                        let rhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: plane as isize, cs: 1 };
-                        matmul(d.oc, n, q, acc, true, a + b > 0, lhs, rhs, threads);
+                        let lhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: 1, cs: plane as isize };
+                        let rhs = Mat { ptr: packed[block..].as_ptr(), rs: 1, cs: q as isize };
+                        matmul(n, d.oc, q, acc, true, a + b > 0, lhs, rhs, threads);
                     }
                 }
                 // NCHW, dropping each row's kb - 1 spare columns.
-                for y in 0..d.oh {
-                    for xo in 0..d.ow {
-                        let src = &acc[(y * self.pw + xo) * d.oc..][..d.oc];
-                        for (oc, v) in src.iter().enumerate() {
-                            o[(oc * d.oh + y) * d.ow + xo] = *v;
-                        }
+                for oc in 0..d.oc {
+                    for y in 0..d.oh {
+                        let src = &acc[oc * n + y * self.pw..][..d.ow];
+                        o[(oc * d.oh + y) * d.ow..][..d.ow].copy_from_slice(src);
                     }
                 }
             })

@@ -21,6 +21,7 @@ pub mod params;
 pub mod pnet;
 pub mod pool;
 pub mod qnet;
+pub mod simd;
 pub mod threads;
 pub mod weights;
 

@@ -6,7 +6,9 @@
 //! This op routes the whole gradient to the window's maximum, as PyTorch and
 //! torch7 do; on ties the first maximum in row-major order wins (as PyTorch).
 
+use super::simd::simd_kernel;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
+use rayon::prelude::*;
 
 const WINDOW: usize = 2;
 
@@ -26,7 +28,7 @@ fn contiguous<'a>(s: &'a CpuStorage, l: &Layout) -> Result<&'a [f32]> {
 }
 
 /// Index into the `[H, W]` plane of the maximum of output cell (oy, ox).
-#[inline]
+#[inline(always)]
 fn argmax(plane: &[f32], w: usize, oy: usize, ox: usize) -> usize {
     let (y, x) = (oy * WINDOW, ox * WINDOW);
     let mut best = y * w + x;
@@ -40,6 +42,40 @@ fn argmax(plane: &[f32], w: usize, oy: usize, ox: usize) -> usize {
     best
 }
 
+simd_kernel! {
+/// One `[H, W]` plane's window maxima into `out` (`[OH, OW]`).
+///
+/// The same comparisons as [`argmax`], in its order, written over the two
+/// input rows as `[f32; 2]` pairs so that they vectorise.
+fn pool_plane(plane: &[f32], w: usize, oh: usize, ow: usize, out: &mut [f32]) {
+    for (oy, o) in out.chunks_exact_mut(ow).enumerate().take(oh) {
+        let y = oy * WINDOW;
+        let (top, _) = plane[y * w..][..WINDOW * ow].as_chunks::<WINDOW>();
+        let (bottom, _) = plane[(y + 1) * w..][..WINDOW * ow].as_chunks::<WINDOW>();
+        for ((o, t), b) in o.iter_mut().zip(top).zip(bottom) {
+            let mut m = t[0];
+            for v in [t[1], b[0], b[1]] {
+                if v > m {
+                    m = v;
+                }
+            }
+            *o = m;
+        }
+    }
+}
+}
+
+simd_kernel! {
+/// One plane's output gradient `g` (`[OH, OW]`) added to its windows' maxima in `dplane`.
+fn route_plane_grad(plane: &[f32], w: usize, oh: usize, ow: usize, g: &[f32], dplane: &mut [f32]) {
+    for oy in 0..oh {
+        for ox in 0..ow {
+            dplane[argmax(plane, w, oy, ox)] += g[oy * ow + ox];
+        }
+    }
+}
+}
+
 struct MaxPool2x2;
 
 impl CustomOp1 for MaxPool2x2 {
@@ -51,14 +87,8 @@ impl CustomOp1 for MaxPool2x2 {
         let (b, c, h, w) = dims(l)?;
         let x = contiguous(s, l)?;
         let (oh, ow) = (h / WINDOW, w / WINDOW);
-        let mut out = Vec::with_capacity(b * c * oh * ow);
-        for plane in x.chunks(h * w) {
-            for oy in 0..oh {
-                for ox in 0..ow {
-                    out.push(plane[argmax(plane, w, oy, ox)]);
-                }
-            }
-        }
+        let mut out = vec![0f32; b * c * oh * ow];
+        out.par_chunks_mut(oh * ow).zip(x.par_chunks(h * w)).for_each(|(o, plane)| pool_plane(plane, w, oh, ow, o));
         Ok((CpuStorage::F32(out), Shape::from((b, c, oh, ow))))
     }
 
@@ -84,13 +114,10 @@ impl CustomOp2 for MaxPool2x2Grad {
             candle_core::bail!("max_pool_2x2 backward: gradient has {} values, expected {}", g.len(), b * c * oh * ow)
         }
         let mut dx = vec![0f32; x.len()];
-        for ((plane, dplane), gplane) in x.chunks(h * w).zip(dx.chunks_mut(h * w)).zip(g.chunks(oh * ow)) {
-            for oy in 0..oh {
-                for ox in 0..ow {
-                    dplane[argmax(plane, w, oy, ox)] += gplane[oy * ow + ox];
-                }
-            }
-        }
+        dx.par_chunks_mut(h * w)
+            .zip(x.par_chunks(h * w))
+            .zip(g.par_chunks(oh * ow))
+            .for_each(|((dplane, plane), gplane)| route_plane_grad(plane, w, oh, ow, gplane, dplane));
         Ok((CpuStorage::F32(dx), l1.shape().clone()))
     }
 }
