@@ -103,19 +103,7 @@ pub fn one_hot(actions: &[Action]) -> Result<Tensor> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A state whose every byte differs from its neighbours', so that a
-    /// misplaced frame, row or pixel shows.
-    fn varied(frame_size: usize, salt: u8) -> State {
-        let mut s = State::blank(frame_size);
-        for (i, b) in s.gray.iter_mut().enumerate() {
-            *b = (i as u32 * 7 + salt as u32) as u8;
-        }
-        for (i, b) in s.depth.iter_mut().enumerate() {
-            *b = (i as u32 * 13 + 3 * salt as u32) as u8;
-        }
-        s
-    }
+    use crate::model::noise_state as varied;
 
     #[test]
     fn both_layouts_hold_each_byte_scaled_where_its_layout_puts_it() {
@@ -152,8 +140,8 @@ mod tests {
         let mut want = vec![0f32; 2 * State::plane_len(4)];
         write_frames(&refs, Modality::Depth, FrameLayout::Nchw, &mut want).unwrap();
         assert_eq!(t.flatten_all().unwrap().to_vec1::<f32>().unwrap(), want);
-        // Byte 1 of the first state's depth: 1 * 13 + 3 * 9.
-        assert_eq!(want[1], 40.0 * (1.0f32 / 255.0));
+        // Byte 1 of the first state's depth: 1 * 17 + 3 * 9.
+        assert_eq!(want[1], 44.0 * (1.0f32 / 255.0));
     }
 
     #[test]

@@ -34,21 +34,23 @@ pub use pnet::Pnet;
 pub use qnet::{DualQnet, Stream};
 pub use weights::{HostTensor, NetKind, TensorMap, WeightsMeta};
 
+/// A state whose neighbouring bytes differ, for the model's unit tests.
+#[cfg(test)]
+pub(crate) fn noise_state(size: usize, seed: u8) -> crate::State {
+    let mut s = crate::State::blank(size);
+    for (i, b) in s.gray.iter_mut().enumerate() {
+        *b = (i as u8).wrapping_mul(31).wrapping_add(seed);
+    }
+    for (i, b) in s.depth.iter_mut().enumerate() {
+        *b = (i as u8).wrapping_mul(17).wrapping_add(seed.wrapping_mul(3));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{Action, State};
-
-    fn noise_state(size: usize, seed: u8) -> State {
-        let mut s = State::blank(size);
-        for (i, b) in s.gray.iter_mut().enumerate() {
-            *b = (i as u8).wrapping_mul(31).wrapping_add(seed);
-        }
-        for (i, b) in s.depth.iter_mut().enumerate() {
-            *b = (i as u8).wrapping_mul(17).wrapping_add(seed.wrapping_mul(3));
-        }
-        s
-    }
 
     fn output_shapes(size: usize) {
         let dims = TrunkDims::new(size).unwrap();

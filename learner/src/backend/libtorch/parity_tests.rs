@@ -57,6 +57,12 @@ fn steps(n: usize, seed: u64) -> Vec<Step> {
         .collect()
 }
 
+/// A minibatch of 10 drawn (with `draw_seed`) from 12 random steps (`steps_seed`).
+fn drawn(steps_seed: u64, draw_seed: u64) -> Vec<Transition> {
+    let memory = InMemoryReplay::from_steps(steps(12, steps_seed)).unwrap();
+    memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(draw_seed)).unwrap()
+}
+
 fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
 }
@@ -130,8 +136,7 @@ fn same_initial_weights_and_outputs(layout: TchLayout) {
     let mut tch = TchBackend::with_layout(SIZE, 7, Device::Cpu, layout).unwrap();
     assert_eq!(candle.export_state().unwrap(), tch.export_state().unwrap());
 
-    let memory = InMemoryReplay::from_steps(steps(12, 1)).unwrap();
-    let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+    let batch = drawn(1, 2);
     let refs: Vec<&Transition> = batch.iter().collect();
     let (cb, tb) = (candle.upload(&refs).unwrap(), tch.upload(&refs).unwrap());
     assert_layout(
@@ -339,8 +344,7 @@ fn adam_steps_of_pnet_agree() {
 #[test]
 fn frames_written_in_one_pass_equal_libtorchs_own_conversion_bit_for_bit() {
     tch::set_num_threads(2);
-    let memory = InMemoryReplay::from_steps(steps(12, 5)).unwrap();
-    let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+    let batch = drawn(5, 6);
     let refs: Vec<&Transition> = batch.iter().collect();
     for layout in LAYOUTS {
         let tch = TchBackend::with_layout(SIZE, 7, Device::Cpu, layout).unwrap();
@@ -368,8 +372,7 @@ fn frames_written_in_one_pass_equal_libtorchs_own_conversion_bit_for_bit() {
 fn bf16_computes_in_bfloat16_near_f32_and_keeps_f32_weights() {
     use super::TchPrecision;
     tch::set_num_threads(2);
-    let memory = InMemoryReplay::from_steps(steps(12, 8)).unwrap();
-    let batch: Vec<Transition> = memory.sample_minibuffer(10, &mut ChaCha8Rng::seed_from_u64(9)).unwrap();
+    let batch = drawn(8, 9);
     let refs: Vec<&Transition> = batch.iter().collect();
     let cfg = crate::RmsPropConfig::default();
     let targets = vec![0.5f32; refs.len()];
