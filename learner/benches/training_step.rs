@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo bench -p hri-learner --bench training_step -- [--frame-size 198] [--minibatches 40] [--inference-runs 200] [--backend candle|tch] [--device cpu|cuda]
-//! cargo bench -p hri-learner --features tch --bench training_step -- --backend tch   # libtorch (README: "The libtorch backend")
+//! cargo bench -p hri-learner --features tch --bench training_step -- --backend tch   # libtorch (docs/guide.md: "The libtorch backend")
 //! cargo bench -p hri-learner --bench training_step -- --episode [--replays 10] [--memory N] [--plain-targets]
 //! ```
 //!

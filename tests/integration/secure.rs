@@ -425,7 +425,7 @@ fn a_robots_driver_answers_its_own_actor_only_on_the_secure_profile() {
 
 /// The Python driver (robot/python) on the secure profile: it logs in as
 /// its robot's driver over TLS with the actor's config file and its own credentials, as
-/// README "Connect a Pepper" says, and answers a real command with a
+/// docs/guide.md's "Connect a Pepper" says, and answers a real command with a
 /// frame bundle that passes the actor's checks; the other robot's query
 /// gets nothing.
 #[test]

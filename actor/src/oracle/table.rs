@@ -161,7 +161,7 @@ pub fn calibration_lines(oracles: &[SceneOracle]) -> Vec<String> {
     let gaps: Vec<String> =
         oracles.iter().map(|o| format!("{:.3}", o.predictability.best.all - o.predictability.majority.all)).collect();
     out.push(format!(
-        "| best possible minus majority guess, all three | {} | printed, not held (issue 18 asked ≥ {GAP_OVER_MAJORITY_BEFORE}; docs/simulator.md) |",
+        "| best possible minus majority guess, all three | {} | printed, not held (the calibration asked ≥ {GAP_OVER_MAJORITY_BEFORE}; docs/simulator.md) |",
         gaps.join(" | ")
     ));
     let ratios: Vec<String> = oracles.iter().map(|o| format!("{:.3}", o.random_handshake_ratio)).collect();

@@ -84,7 +84,7 @@ impl AnyBackend {
             }
             #[cfg(not(feature = "tch"))]
             BackendKind::Tch => Err(LearnerError::Config(
-                "this build has no libtorch backend: build with `--features tch` after the setup in the README \
+                "this build has no libtorch backend: build with `--features tch` after the setup in docs/guide.md \
                  (\"The libtorch backend\")"
                     .into(),
             )),

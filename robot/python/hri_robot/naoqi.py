@@ -16,7 +16,7 @@ author's choices it follows (docs/research/issue-20-robot-io.md 1-2):
   a site with one replaces ``NaoqiTouch``.
 
 Use: ``hri-robot naoqi --qi-url tcp://PEPPER_IP:9559 --site S --robot R
---connect tcp/ROUTER:7447`` on the PC beside the robot (README, "Connect a
+--connect tcp/ROUTER:7447`` on the PC beside the robot (docs/guide.md, "Connect a
 Pepper").
 """
 

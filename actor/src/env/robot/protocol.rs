@@ -22,7 +22,7 @@ pub const MAX_SIDE: usize = 2048;
 /// The header's longest length: it is a few hundred bytes of JSON.
 pub const MAX_HEADER: usize = 64 * 1024;
 /// Pepper's depth range with colour space 0 (8-bit depth), in millimetres:
-/// 0 maps to the near end, 255 to the far end (docs/research/issue-20-robot-io.md
+/// 0 maps to the near end, 255 to the far end (docs/research/robot-io.md
 /// section 2). The 16-bit and float encodings are mapped onto the same scale.
 pub const DEPTH_NEAR_MM: f64 = 400.0;
 pub const DEPTH_FAR_MM: f64 = 3680.0;
