@@ -679,6 +679,12 @@ mod tests {
         check_against_candle(&[2, 3, 17, 17], &[5, 3, 4, 4], 2, 2);
         check_against_candle(&[1, 2, 31, 31], &[4, 2, 6, 6], 3, 0);
         check_against_candle(&[2, 2, 15, 15], &[3, 2, 4, 4], 2, 1);
+        // The kernel gradient's dot products: C1's 9x9 at stride 3 with an odd
+        // channel count and positions that leave a partial register (5 rows
+        // of 7: 35), and a kernel 4 phases wide, which gemm computes instead.
+        check_against_candle(&[2, 3, 20, 20], &[3, 3, 9, 9], 3, 1);
+        check_against_candle(&[1, 2, 20, 20], &[1, 2, 9, 9], 3, 1);
+        check_against_candle(&[1, 2, 20, 20], &[3, 2, 8, 8], 2, 0);
         let d = Dims::new(ConvGeometry { stride: 1, padding: 0 }, &[1, 16, 32, 32], &[32, 16, 5, 5]).unwrap();
         assert!(Phases::of(&d).is_none(), "stride 1 (C2, C3) stays on im2col");
     }

@@ -34,6 +34,7 @@
 
 use super::conv::{for_each_sample, matmul, with_scratch, Dims, Mat};
 use super::simd::simd_kernel;
+use rayon::prelude::*;
 
 simd_kernel! {
 /// [`Phases::split`], compiled per vector width ([`super::simd`]).
@@ -110,6 +111,114 @@ fn deal(s: usize, src: &[f32], rows: &mut [f32], plane: usize, cols: std::ops::R
                 }
             }
         }
+    }
+}
+
+/// One phase channel's share of the kernel gradient: `out[a][b][oc] =
+/// Σ_p gpad[oc][p] · ph[p + a*PW + b]` for `kb` 2 or 3, `ph` the channel's
+/// plane, `gpad` the output gradient on the padded-width grid `[OC, n]`.
+///
+/// Why not gemm: as `kb²` GEMMs of `[Q, n] x [n, OC]`, gemm packs both
+/// operands again for every shift (nine times the phases, nine times the
+/// gradient) and its 72-row tiles fit neither its AVX-512 kernels' 48 nor
+/// 96 rows; C1's kernel gradient took about 1 ms a sample, several times
+/// its arithmetic at this machine's width. Here each position's 2 gradient
+/// rows and `kb²` shifted phase values are loaded once and meet in
+/// `2·kb²` register accumulators (18 for C1), summed across lanes at the
+/// end. The registers are `pulp`'s, at the widest width the CPU has, chosen
+/// at run time; products and sums are separate operations (not fused), so
+/// one width always gives the same numbers, and widths differ from each
+/// other by the order of the lane sums only.
+fn phase_grad(p: &Phases, ph: &[f32], gpad: &[f32], out: &mut [f32]) {
+    let (n, oc) = (p.positions(), p.d.oc);
+    let arch = pulp::Arch::new();
+    let mut o = 0;
+    while o < oc {
+        let width = if o + 2 <= oc { 2 } else { 1 };
+        let rows = |t: usize| &gpad[(o + t) * n..][..n];
+        let at = |t: usize, a: usize, b: usize| (a * p.kb + b) * oc + o + t;
+        let pw = p.pw;
+        match (p.kb, width) {
+            (3, 2) => store(arch.dispatch(GradTile::<3, 2> { ph, rows: [rows(0), rows(1)], pw }), at, out),
+            (3, _) => store(arch.dispatch(GradTile::<3, 1> { ph, rows: [rows(0)], pw }), at, out),
+            (_, 2) => store(arch.dispatch(GradTile::<2, 2> { ph, rows: [rows(0), rows(1)], pw }), at, out),
+            _ => store(arch.dispatch(GradTile::<2, 1> { ph, rows: [rows(0)], pw }), at, out),
+        }
+        o += width;
+    }
+}
+
+fn store<const KB: usize, const OT: usize>(
+    sums: [[[f32; KB]; KB]; OT],
+    at: impl Fn(usize, usize, usize) -> usize,
+    out: &mut [f32],
+) {
+    for (t, sums_t) in sums.iter().enumerate() {
+        for (a, row) in sums_t.iter().enumerate() {
+            for (b, v) in row.iter().enumerate() {
+                out[at(t, a, b)] = *v;
+            }
+        }
+    }
+}
+
+/// The dot products of `OT` gradient rows with the `KB²` shifted views of one phase plane.
+struct GradTile<'a, const KB: usize, const OT: usize> {
+    ph: &'a [f32],
+    rows: [&'a [f32]; OT],
+    pw: usize,
+}
+
+impl<const KB: usize, const OT: usize> pulp::WithSimd for GradTile<'_, KB, OT> {
+    type Output = [[[f32; KB]; KB]; OT];
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+        let GradTile { ph, rows, pw } = self;
+        let n = rows[0].len();
+        let lanes = std::mem::size_of::<S::f32s>() / std::mem::size_of::<f32>();
+        // Every read stays inside the plane: the last shifted view ends at
+        // n - 1 + (KB - 1) * (PW + 1), before PH * PW (PH = OH + KB).
+        assert!(n + (KB - 1) * (pw + 1) <= ph.len(), "phase plane too short for its shifted views");
+        // Base pointers of the gradient rows and the KB² shifted views, so
+        // that the loop's addresses are pointer offsets: index arithmetic
+        // there is overflow-checked in the dev profile and costs more than
+        // the products.
+        let g_at: [*const f32; OT] = std::array::from_fn(|t| rows[t].as_ptr());
+        let x_at: [[*const f32; KB]; KB] = std::array::from_fn(|a| std::array::from_fn(|b| ph[a * pw + b..].as_ptr()));
+        // A register is plain f32 lanes, aligned as one f32 (checked at
+        // compile time), so it is read in place, without read_unaligned:
+        // the dev profile's checks on that copy cost more than the products.
+        const { assert!(std::mem::align_of::<S::f32s>() <= std::mem::align_of::<f32>()) };
+        // SAFETY: only called with p + lanes <= full <= n, so every read lies
+        // inside its row (n long) or the plane (by the assert above).
+        let load = |base: *const f32, p: usize| unsafe { *(base.wrapping_add(p) as *const S::f32s) };
+        let mut acc = [[[simd.splat_f32s(0.0); KB]; KB]; OT];
+        let full = n / lanes * lanes;
+        let mut p = 0;
+        while p < full {
+            let g: [S::f32s; OT] = std::array::from_fn(|t| load(g_at[t], p));
+            for a in 0..KB {
+                for b in 0..KB {
+                    let x = load(x_at[a][b], p);
+                    for t in 0..OT {
+                        acc[t][a][b] = simd.add_f32s(acc[t][a][b], simd.mul_f32s(g[t], x));
+                    }
+                }
+            }
+            p += lanes;
+        }
+        let mut sums = [[[0f32; KB]; KB]; OT];
+        for t in 0..OT {
+            for a in 0..KB {
+                for b in 0..KB {
+                    // The last positions, fewer than a register, one at a time.
+                    let tail: f32 = (full..n).map(|p| rows[t][p] * ph[p + a * pw + b]).sum();
+                    sums[t][a][b] = simd.reduce_sum_f32s(acc[t][a][b]) + tail;
+                }
+            }
+        }
+        sums
     }
 }
 
@@ -254,14 +363,33 @@ impl Phases {
                         row[d.ow..].fill(0.0);
                     }
                 }
-                // dW_ab[oc][q] = Σ_p gpad[oc][p] · phases[q][p + a*PW + b]
-                for a in 0..kb {
-                    for b in 0..kb {
-                        let block = &mut dw[(a * kb + b) * d.oc * q..][..d.oc * q];
-                        // As dW_ab^T [Q, OC] = phases [Q, n] x gpad^T [n, OC], column-major.
-                        let lhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: plane as isize, cs: 1 };
-                        let rhs = Mat { ptr: gpad.as_ptr(), rs: 1, cs: n as isize };
-                        matmul(q, d.oc, n, block, true, false, lhs, rhs, threads);
+                if !matches!(kb, 2 | 3) {
+                    // dW_ab[oc][q] = Σ_p gpad[oc][p] · phases[q][p + a*PW + b]
+                    for a in 0..kb {
+                        for b in 0..kb {
+                            let block = &mut dw[(a * kb + b) * d.oc * q..][..d.oc * q];
+                            // As dW_ab^T [Q, OC] = phases [Q, n] x gpad^T [n, OC], column-major.
+                            let lhs = Mat { ptr: phases[a * self.pw + b..].as_ptr(), rs: plane as isize, cs: 1 };
+                            let rhs = Mat { ptr: gpad.as_ptr(), rs: 1, cs: n as isize };
+                            matmul(q, d.oc, n, block, true, false, lhs, rhs, threads);
+                        }
+                    }
+                    return;
+                }
+                // The kernel sides the nets use: as dot products over the
+                // positions, one phase channel at a time ([`phase_grad`]).
+                let per_q = kb * kb * d.oc;
+                let mut by_q = vec![0f32; q * per_q];
+                let one = |(qi, out): (usize, &mut [f32])| phase_grad(self, &phases[qi * plane..][..plane], gpad, out);
+                if threads {
+                    by_q.par_chunks_mut(per_q).enumerate().for_each(one);
+                } else {
+                    by_q.chunks_mut(per_q).enumerate().for_each(one);
+                }
+                for (qi, grads) in by_q.chunks(per_q).enumerate() {
+                    for (ab_o, v) in grads.iter().enumerate() {
+                        // grads is [ab][oc]; the packed block is [ab][oc][q].
+                        dw[ab_o * q + qi] = *v;
                     }
                 }
             })
