@@ -24,10 +24,11 @@
 //! convolution is `(k/s)²` GEMMs (9 for C1, each `k = C·s² = 72` deep) that
 //! accumulate into the output, computed on `PW = OW + k/s - 1` columns of
 //! which the last `k/s - 1` per row are dropped (3% more arithmetic at
-//! 198x198). The kernel gradient is the same 9 GEMMs transposed. The sums run
-//! in another order than im2col's, so results differ from it by f32 rounding
-//! only (the tests hold both to candle's own convolution); the order is fixed,
-//! so a result does not depend on threads.
+//! 198x198). The kernel gradient is the same 9 products transposed, computed
+//! as register dot products for `k/s` of 2 or 3 ([`phase_grad`]) and by gemm
+//! otherwise. The sums run in another order than im2col's, so results differ
+//! from it by f32 rounding only (the tests hold both to candle's own
+//! convolution); the order is fixed, so a result does not depend on threads.
 //!
 //! The input gradient stays on the im2col route: C1's input is the frames,
 //! whose gradient nothing needs.
