@@ -20,8 +20,8 @@
 //! | `learner` | put `model/qnet`, `model/pnet`, `learner/episode`; answer `model/qnet/latest`; ask the replay |
 //! | `monitor` | ask `replay/*/stats`; read `learner/episode`, the robots' status and liveliness; never a step (frames), never a put |
 
-use hri_common::fleet::keys::{ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
-use hri_common::fleet::RobotId;
+use hri_messages::fleet::keys::{ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE, PNET, QNET, QNET_LATEST};
+use hri_messages::fleet::RobotId;
 use serde_json::{json, Value};
 
 /// The ACL user of a robot's actor.

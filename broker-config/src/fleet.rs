@@ -9,9 +9,9 @@
 use crate::acl::{actor_user, LEARNER_USER, MONITOR_USER, REPLAY_USER};
 use crate::processes::{start_with_env, wait_for_port, Binaries, Proc, ProcessError};
 use crate::session::{load_config, load_config_with, Endpoints, CREDENTIALS_ENV, SECRETS_ENV};
-use hri_common::fleet::keys::{stats_key, LEARNER_EPISODE};
-use hri_common::fleet::RobotId;
-use hri_common::fleet::{ActorSummary, EpisodeReport, ReplayStats};
+use hri_messages::fleet::keys::{stats_key, LEARNER_EPISODE};
+use hri_messages::fleet::RobotId;
+use hri_messages::fleet::{ActorSummary, EpisodeReport, ReplayStats};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -232,7 +232,7 @@ pub struct SigningKeys {
 impl SigningKeys {
     /// A fresh pair in `dir` (as `weights-signing.key` / `.pub`).
     pub fn generate(dir: &Path) -> Result<SigningKeys, ProcessError> {
-        let (private, public) = hri_common::fleet::signing::write_key_pair(dir, "weights-signing")
+        let (private, public) = hri_messages::fleet::signing::write_key_pair(dir, "weights-signing")
             .map_err(|e| failed("keygen", e.to_string()))?;
         Ok(SigningKeys { private, public })
     }
@@ -657,7 +657,7 @@ pub fn start_monitor_named(
     let started = Instant::now();
     loop {
         let stdout = std::fs::read_to_string(&p.stdout).unwrap_or_default();
-        if let Some(url) = hri_common::fleet::monitor_address(&stdout) {
+        if let Some(url) = hri_messages::fleet::monitor_address(&stdout) {
             return Ok((p, url));
         }
         if !p.running() || started.elapsed() > Duration::from_secs(30) {

@@ -17,4 +17,4 @@ pub mod router;
 pub mod session;
 
 pub use profiles::ConfigSource;
-pub use session::{load_config, load_config_with, open, Endpoints, SessionError};
+pub use session::{load_config, load_config_with, open, ClientArgs, Endpoints, SessionError};

@@ -112,6 +112,31 @@ pub struct Endpoints {
     pub connect: Vec<String>,
 }
 
+/// The Zenoh flags of every client binary (actor, learner, replay service,
+/// monitor), declared once: `--zenoh FILE` and `--connect LOCATOR`.
+#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+pub struct ClientArgs {
+    /// Zenoh client config [default: this binary's config of the local
+    /// profile, embedded; broker-config/README.md lists the profiles].
+    #[arg(long)]
+    pub zenoh: Option<std::path::PathBuf>,
+    /// Connect to this router instead of the config's (repeatable).
+    #[arg(long)]
+    pub connect: Vec<String>,
+}
+
+impl ClientArgs {
+    /// The config given with `--zenoh`, else the local profile's `local_name`.
+    pub fn source(&self, local_name: &str) -> ConfigSource {
+        ConfigSource::given_or_local(self.zenoh.clone(), local_name)
+    }
+
+    /// The `--connect` overrides (a client listens nowhere).
+    pub fn endpoints(&self) -> Endpoints {
+        Endpoints { listen: vec![], connect: self.connect.clone() }
+    }
+}
+
 /// Reads `source` (a file, or an embedded default) and applies the
 /// overrides and the secrets the environment names. Refuses a config that
 /// would multicast, whatever the file says.

@@ -1,6 +1,8 @@
 //! hri-common: everything the actor and the learner share, and nothing that opens a socket.
 //!
-//! - [`interaction`]: actions, events, states and steps: the vocabulary of the paper.
+//! - [`interaction`] and [`fleet`]: the vocabulary and the messages, defined
+//!   in `hri-messages` (which the router and the monitor use without this
+//!   crate's neural-net stack) and re-exported here.
 //! - [`model`]: the paper's networks in candle (Pnet, the dual-stream Qnet), the
 //!   im2col convolution and the max-pool they are built from, greedy fusion, and
 //!   safetensors weights with stable names.
@@ -9,16 +11,14 @@
 //!   and the direct reward of the Qnet_d baseline.
 //! - [`dataset`]: the on-disk dataset folder (PNG frames, a steps table, a manifest).
 //! - [`durable`]: the one atomic, durable file write every saved state goes through.
-//! - [`fleet`]: the fleet's key space, wire format and messages (no sockets).
-//! - [`telemetry`]: the `tracing` set-up and the `main` every command-line binary uses.
+//! - [`telemetry`]: the `main` of every binary that runs the nets.
 
 pub mod confusion;
 pub mod dataset;
 pub mod durable;
-pub mod fleet;
-pub mod interaction;
 pub mod model;
 pub mod reward;
 pub mod telemetry;
 
-pub use interaction::{Action, Events, State, Step, FRAMES_PER_STATE, NUM_ACTIONS, NUM_EVENTS};
+pub use hri_messages::{fleet, interaction};
+pub use interaction::{Action, Events, Modality, State, Step, FRAMES_PER_STATE, NUM_ACTIONS, NUM_EVENTS};

@@ -1,32 +1,15 @@
-//! Logging set-up shared by every binary: `tracing` to stderr, filtered by
-//! `RUST_LOG` (default `info`), coloured only on a terminal, so stdout stays
-//! free for a command's own output.
+//! The `main` of every binary that runs the nets: [`hri_messages::telemetry`]'s,
+//! with candle's element-wise pool kept to one thread first.
 
 use std::fmt::Display;
 use std::process::ExitCode;
 
-/// Installs the global subscriber; call once at the start of `main`.
-pub fn init_tracing() {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .init();
-}
+pub use hri_messages::telemetry::init_tracing;
 
-/// The whole `main` of a command-line binary: tracing installed, candle's
-/// element-wise pool kept to one thread ([`crate::model::threads`]), then `run`;
-/// an error is printed on one line to stderr with its chain of causes
-/// (`{:#}`, as `anyhow` writes it) and the process exits with failure,
-/// rather than Rust's default debug dump of the error.
+/// [`hri_messages::telemetry::run_binary`], after candle's element-wise pool
+/// is kept to one thread ([`crate::model::threads`]), which must happen
+/// before any thread starts.
 pub fn run_binary<E: Display>(run: impl FnOnce() -> Result<(), E>) -> ExitCode {
-    init_tracing();
     crate::model::threads::one_elementwise_thread();
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    hri_messages::telemetry::run_binary(run)
 }

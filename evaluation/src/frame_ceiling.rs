@@ -735,7 +735,10 @@ fn read_for_test_set(
 /// One line of the learning curve.
 pub fn round_line(r: &Round, target: PnetTarget) -> String {
     let [all, a, b, c] = match target {
-        PnetTarget::Events => ["all three", "handshake", "eye contact", "smile"],
+        PnetTarget::Events => {
+            let [a, b, c] = Events::NAMES;
+            ["all three", a, b, c]
+        }
         PnetTarget::Label => ["label read exactly", "HS or not", "LTH or not", "H or not"],
     };
     format!(

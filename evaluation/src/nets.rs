@@ -5,7 +5,8 @@
 use crate::error::Result;
 use hri_common::model::input::{frames_tensor, one_hot};
 use hri_common::model::weights::load_weights;
-use hri_common::model::{DualQnet, Modality, ModelError, NetKind, NetParams, Pnet, Stream, TrunkDims};
+use hri_common::model::{DualQnet, ModelError, NetKind, NetParams, Pnet, Stream, TrunkDims};
+use hri_common::Modality;
 use hri_common::{Action, State, NUM_ACTIONS, NUM_EVENTS};
 use std::path::Path;
 

@@ -13,7 +13,8 @@
 use anyhow::{Context, Result};
 use hri_common::dataset::DatasetReader;
 use hri_common::model::input::{frames_tensor, one_hot};
-use hri_common::model::{Modality, Stream};
+use hri_common::model::Stream;
+use hri_common::Modality;
 use hri_learner::backend::candle::CandleBackend;
 use hri_learner::backend::LearnerBackend;
 use hri_learner::checkpoint::load_checkpoint;

@@ -1,13 +1,10 @@
 //! The learning phase's settings, with the paper's values as defaults (docs/design.md §2).
 
 use crate::error::{LearnerError, Result};
+use hri_common::fleet::messages::MAX_FRAME_SIZE;
 use hri_common::model::{TrunkDims, PAPER_FRAME_SIZE};
 use hri_common::reward::RewardMode;
 use serde::{Deserialize, Serialize};
-
-/// Frames larger than this are refused: 16 frames of 1024x1024 f32 are 64 MiB per
-/// state, beyond what a minibatch of this learner can hold on a small machine.
-pub const MAX_FRAME_SIZE: usize = 1024;
 
 /// DQN's centred RMSprop, as in MDQN's `NeuralQLearner.lua`:
 /// `g = ρ g + (1-ρ) Δ`, `g2 = ρ g2 + (1-ρ) Δ²`, `θ -= lr Δ / sqrt(g2 - g² + ε)`.

@@ -3,8 +3,8 @@
 //! when started with `--frames`, and on the secure profile the `monitor`
 //! role may not read steps at all, so the router gives it none.
 
-use hri_common::fleet::StepMessage;
-use hri_common::FRAMES_PER_STATE;
+use hri_messages::fleet::StepMessage;
+use hri_messages::FRAMES_PER_STATE;
 
 /// A robot's newest grayscale frame (the last of its newest state's eight).
 #[derive(Debug, Clone, PartialEq)]
@@ -36,8 +36,8 @@ impl LatestFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hri_common::fleet::{ChoiceInfo, RobotId};
-    use hri_common::{Action, Events, State, Step};
+    use hri_messages::fleet::{ChoiceInfo, RobotId};
+    use hri_messages::{Action, Events, State, Step};
 
     #[test]
     fn the_latest_frame_is_the_states_last_gray_frame_as_a_png() {

@@ -42,7 +42,7 @@ pub async fn run(
     let listener =
         tokio::net::TcpListener::bind(listen).await.map_err(|source| MonitorError::Listen { addr: listen, source })?;
     let addr = listener.local_addr().map_err(|source| MonitorError::Listen { addr: listen, source })?;
-    println!("{}http://{addr}/", hri_common::fleet::MONITOR_SERVING_MARKER);
+    println!("{}http://{addr}/", hri_messages::fleet::MONITOR_SERVING_MARKER);
     tracing::info!(%addr, frames, "serving the fleet's page and /metrics");
     // On shutdown the event streams end first, so that open pages let the
     // graceful shutdown finish.

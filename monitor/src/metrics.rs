@@ -7,6 +7,7 @@
 //! page shows, so a scrape never mixes two moments.
 
 use crate::view::Snapshot;
+use hri_messages::{Action, Events};
 use prometheus_client::encoding::prometheus_text;
 use prometheus_client::metrics::counter::Counter;
 use prometheus_client::metrics::family::Family;
@@ -20,8 +21,6 @@ type Labels = Vec<(&'static str, String)>;
 type Floats = Family<Labels, Gauge<f64, AtomicU64>>;
 type Counts = Family<Labels, Counter<u64>>;
 
-const ACTIONS: [&str; 4] = ["W", "LTH", "H", "HS"];
-const EVENTS: [&str; 3] = ["handshake", "eye_contact", "smile"];
 const STREAMS: [&str; 2] = ["grayscale", "depth"];
 
 /// Registers families as they are filled.
@@ -80,18 +79,19 @@ pub fn render(snap: &Snapshot) -> String {
     });
     f.gauges("hri_robot_action_ratio", "Share of each action over the robot's last steps", |g| {
         for r in robots {
-            for (a, share) in ACTIONS.iter().zip(r.action_shares) {
+            for (a, share) in Action::ALL.iter().zip(r.action_shares) {
                 let mut l = robot(r);
-                l.push(("action", a.to_string()));
+                l.push(("action", a.short_name().to_string()));
                 set(g, l, wide(share));
             }
         }
     });
     f.gauges("hri_robot_event_ratio", "Share of the robot's last steps followed by each event", |g| {
         for r in robots {
-            for (e, share) in EVENTS.iter().zip(r.event_shares) {
+            for (e, share) in Events::NAMES.iter().zip(r.event_shares) {
                 let mut l = robot(r);
-                l.push(("event", e.to_string()));
+                // A label value without spaces: eye_contact.
+                l.push(("event", e.replace(' ', "_")));
                 set(g, l, wide(share));
             }
         }
@@ -177,7 +177,7 @@ pub fn render(snap: &Snapshot) -> String {
 mod tests {
     use super::*;
     use crate::view::FleetView;
-    use hri_common::fleet::{EpisodeReport, RobotStatus};
+    use hri_messages::fleet::{EpisodeReport, RobotStatus};
     use std::time::Instant;
 
     #[test]

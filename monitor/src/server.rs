@@ -19,7 +19,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::{Json, Router};
 use futures_util::stream::Stream;
-use hri_common::fleet::RobotId;
+use hri_messages::fleet::RobotId;
 use std::convert::Infallible;
 use std::time::{Duration, Instant};
 use tokio::sync::watch;

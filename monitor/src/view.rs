@@ -8,8 +8,9 @@
 //! the status) is down until its first.
 
 use crate::frames::LatestFrame;
-use hri_common::fleet::keys::alive_key;
-use hri_common::fleet::{EpisodeReport, ReplayStats, RobotId, RobotStatus};
+use hri_messages::fleet::keys::alive_key;
+use hri_messages::fleet::{EpisodeReport, ReplayStats, RobotId, RobotStatus};
+use hri_messages::{Action, Events, NUM_ACTIONS, NUM_EVENTS};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -101,6 +102,9 @@ pub struct Snapshot {
     pub refused: u64,
     /// [`STALE_AFTER`], for the page's legend.
     pub stale_after_s: f32,
+    /// The names the page gives the shares, in their order.
+    pub action_names: [&'static str; NUM_ACTIONS],
+    pub event_names: [&'static str; NUM_EVENTS],
 }
 
 fn share(n: u32, of: u32) -> f32 {
@@ -227,6 +231,8 @@ impl FleetView {
             frames: self.frames.is_some(),
             refused: self.refused,
             stale_after_s: STALE_AFTER.as_secs_f32(),
+            action_names: Action::ALL.map(Action::short_name),
+            event_names: Events::NAMES,
         }
     }
 }
@@ -251,7 +257,7 @@ pub(crate) fn test_status(site: &str, steps: u64) -> RobotStatus {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hri_common::fleet::RobotCounts;
+    use hri_messages::fleet::RobotCounts;
 
     #[test]
     fn a_robot_is_up_while_alive_and_fresh_and_down_after() {

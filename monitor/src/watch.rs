@@ -6,8 +6,8 @@
 
 use crate::frames::LatestFrame;
 use crate::view::{lock, SharedView};
-use hri_common::fleet::keys::{stats_key, ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE};
-use hri_common::fleet::{EpisodeReport, ReplayStats, RobotStatus, StepMessage};
+use hri_messages::fleet::keys::{stats_key, ALL_ALIVE, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE};
+use hri_messages::fleet::{EpisodeReport, ReplayStats, RobotStatus, StepMessage};
 use std::time::{Duration, Instant};
 use tracing::{debug, warn};
 use zenoh::sample::SampleKind;

@@ -109,6 +109,15 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     }
     let charts = browser.eval("return document.getElementById('learner-summary').innerText");
     assert!(charts.as_str().unwrap_or("").contains("newest weights v2"), "{charts}");
+    // Each robot's share bars name the actions and the events, as a person
+    // pointing at them reads (the tooltips).
+    let tips =
+        browser.eval("return [...document.querySelectorAll('#robots tbody tr:first-child [title]')].map(e => e.title)");
+    let tips: Vec<&str> = tips.as_array().unwrap().iter().filter_map(|t| t.as_str()).collect();
+    assert!(tips.iter().any(|t| t.starts_with("W ") && t.contains(", LTH ") && t.contains(", HS ")), "{tips:?}");
+    for event in ["handshake ", "eye contact ", "smile "] {
+        assert!(tips.iter().any(|t| t.starts_with(event)), "no share named {event:?} in {tips:?}");
+    }
 
     // Without --frames there is no frame on the page, and none behind it.
     let images = browser.eval("return document.querySelectorAll('img').length");

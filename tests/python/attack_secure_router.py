@@ -16,7 +16,7 @@ The attacks:
      weights in the learner's place. Each message it puts carries the tag
      byte FORGED, so the receiving side can tell it from the fleet's own.
 
-Keys come as arguments: common/src/fleet/keys.rs is the one place that
+Keys come as arguments: messages/src/fleet/keys.rs is the one place that
 spells them.
 """
 

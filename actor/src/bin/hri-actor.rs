@@ -17,7 +17,7 @@ use hri_actor::record::{record, summary_lines};
 use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
 use hri_actor::ToyScene;
 use hri_broker::router::wait_for_shutdown;
-use hri_broker::Endpoints;
+use hri_broker::ClientArgs;
 use hri_common::dataset::{DatasetReader, DatasetWriter};
 use hri_common::fleet::{RobotId, WeightsKey};
 use hri_common::model::PAPER_FRAME_SIZE;
@@ -163,12 +163,8 @@ enum Command {
         /// The outbox folder (kept across restarts: what it holds is sent first).
         #[arg(long)]
         outbox: PathBuf,
-        /// Zenoh client config [default: the local profile's actor.json5, embedded].
-        #[arg(long)]
-        zenoh: Option<PathBuf>,
-        /// Connect to this router instead of the config's (repeatable).
-        #[arg(long)]
-        connect: Vec<String>,
+        #[command(flatten)]
+        client: ClientArgs,
         /// Epsilon decays linearly from 1 to 0.1 over this many steps (paper: 28,000).
         #[arg(long, default_value_t = 28_000)]
         epsilon_steps: u64,
@@ -277,8 +273,7 @@ fn run(cli: Cli) -> Result<()> {
             env,
             steps,
             outbox,
-            zenoh,
-            connect,
+            client,
             epsilon_steps,
             epsilon_scope,
             steps_per_second,
@@ -323,8 +318,7 @@ fn run(cli: Cli) -> Result<()> {
                     // A robot's command being sent again gives up too.
                     flag.store(true, Ordering::SeqCst);
                 };
-                let zenoh = hri_broker::ConfigSource::given_or_local(zenoh, "actor.json5");
-                let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect }).await?;
+                let session = hri_broker::open(&client.source("actor.json5"), &client.endpoints()).await?;
                 let (environment, description) = match (local, robot_io) {
                     (Some(made), _) => made,
                     (None, settings) => {

@@ -71,7 +71,7 @@ struct Cli {
 const MARKER: &str = ".hri-fleet-run";
 
 fn main() -> Result<()> {
-    hri_common::telemetry::init_tracing();
+    hri_messages::telemetry::init_tracing();
     let cli = Cli::parse();
     if cli.out.exists() {
         if !cli.out.join(MARKER).exists() && std::fs::read_dir(&cli.out)?.next().is_some() {

@@ -4,7 +4,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use hri_broker::router::run_router;
 use hri_broker::Endpoints;
-use hri_common::fleet::RobotId;
+use hri_messages::fleet::RobotId;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -41,7 +41,7 @@ enum Command {
 
 #[tokio::main]
 async fn main() -> Result<()> {
-    hri_common::telemetry::init_tracing();
+    hri_messages::telemetry::init_tracing();
     let cli = Cli::parse();
     if let Some(Command::Acl { robots, site_router }) = cli.command {
         let robots = robots
@@ -54,7 +54,7 @@ async fn main() -> Result<()> {
             .collect::<Result<Vec<_>>>()?;
         let section = match site_router {
             Some(site) => {
-                hri_common::fleet::keys::check_id("site", &site)?;
+                hri_messages::fleet::keys::check_id("site", &site)?;
                 hri_broker::acl::site_router_access_control(&site, &robots)
             }
             None => hri_broker::acl::access_control(&robots),

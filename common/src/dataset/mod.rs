@@ -48,5 +48,5 @@ mod writer;
 pub use error::DatasetError;
 pub use manifest::{Manifest, DEPTH_ENCODING, FORMAT_NAME, FORMAT_VERSION, MANIFEST_FILE};
 pub use reader::DatasetReader;
-pub use steps::{episode_dir, frame_path, Modality, StepRow, CSV_HEADER, FRAMES_DIR, STEPS_FILE};
+pub use steps::{episode_dir, frame_path, StepRow, CSV_HEADER, FRAMES_DIR, STEPS_FILE};
 pub use writer::DatasetWriter;

@@ -6,11 +6,11 @@ use std::fs::File;
 use std::io::{BufReader, ErrorKind};
 use std::path::{Path, PathBuf};
 
-use crate::interaction::{State, Step};
+use crate::interaction::{Modality, State, Step};
 
 use super::error::DatasetError;
 use super::manifest::{Manifest, MANIFEST_FILE};
-use super::steps::{frame_path, Modality, StepRow, CSV_HEADER, STEPS_FILE};
+use super::steps::{frame_path, StepRow, CSV_HEADER, STEPS_FILE};
 
 /// A validated dataset folder.
 ///
@@ -119,10 +119,7 @@ impl DatasetReader {
         let n = size * size;
         let mut state = State::blank(size);
         for modality in Modality::ALL {
-            let plane = match modality {
-                Modality::Gray => &mut state.gray,
-                Modality::Depth => &mut state.depth,
-            };
+            let plane = state.frames_mut(modality);
             for (f, frame) in plane.chunks_exact_mut(n).enumerate() {
                 let path = self.dir.join(frame_path(row.episode, row.step, modality, f));
                 read_png(&path, size, frame, line)?;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use crate::interaction::{Action, Events, Step};
+use crate::interaction::{Action, Events, Modality, Step};
 
 /// File name of the steps table inside a dataset folder.
 pub const STEPS_FILE: &str = "steps.csv";
@@ -108,25 +108,6 @@ fn parse_action(s: &str) -> Option<Action> {
     Action::ALL.into_iter().find(|a| a.short_name() == s)
 }
 
-/// The two frame modalities of a state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Modality {
-    Gray,
-    Depth,
-}
-
-impl Modality {
-    pub const ALL: [Modality; 2] = [Modality::Gray, Modality::Depth];
-
-    /// The file name prefix: `gray` or `depth`.
-    pub fn prefix(self) -> &'static str {
-        match self {
-            Modality::Gray => "gray",
-            Modality::Depth => "depth",
-        }
-    }
-}
-
 /// The folder of an episode's frames, relative to the dataset folder:
 /// `frames/ep{episode:04}`.
 pub fn episode_dir(episode: u32) -> PathBuf {
@@ -139,7 +120,7 @@ pub fn episode_dir(episode: u32) -> PathBuf {
 /// The zero padding makes a file browser list the frames in time order; larger
 /// numbers simply get wider.
 pub fn frame_path(episode: u32, step: u32, modality: Modality, frame: usize) -> PathBuf {
-    episode_dir(episode).join(format!("{}_{step:06}_{frame}.png", modality.prefix()))
+    episode_dir(episode).join(format!("{}_{step:06}_{frame}.png", modality.name()))
 }
 
 #[cfg(test)]

@@ -5,11 +5,11 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::interaction::{State, Step, FRAMES_PER_STATE};
+use crate::interaction::{Modality, State, Step, FRAMES_PER_STATE};
 
 use super::error::DatasetError;
 use super::manifest::{Manifest, MANIFEST_FILE};
-use super::steps::{episode_dir, frame_path, Modality, StepRow, CSV_HEADER, STEPS_FILE};
+use super::steps::{episode_dir, frame_path, StepRow, CSV_HEADER, STEPS_FILE};
 
 /// Writes a dataset folder: frame PNGs and `steps.csv` as steps arrive, and
 /// `manifest.json` in [`finish`](DatasetWriter::finish).
@@ -113,10 +113,7 @@ impl DatasetWriter {
         let line = self.steps + 2; // header is line 1
         let n = self.frame_size * self.frame_size;
         for modality in Modality::ALL {
-            let plane = match modality {
-                Modality::Gray => &step.state.gray,
-                Modality::Depth => &step.state.depth,
-            };
+            let plane = step.state.frames(modality);
             for (i, frame) in plane.chunks_exact(n).enumerate() {
                 let path = self.dir.join(frame_path(step.episode, step.index, modality, i));
                 self.write_png(&path, frame, line)?;

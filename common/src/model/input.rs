@@ -1,16 +1,9 @@
 //! Turning states and actions into network inputs.
 
 use super::error::{ModelError, Result};
-use crate::{Action, State, FRAMES_PER_STATE, NUM_ACTIONS};
+use crate::{Action, Modality, State, FRAMES_PER_STATE, NUM_ACTIONS};
 use candle_core::{Device, Tensor};
 use rayon::prelude::*;
-
-/// Which frames of a state a net reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Modality {
-    Gray,
-    Depth,
-}
 
 /// The scale from a frame's byte to a network input: `u8 as f32 * (1/255)`,
 /// in f32, in every backend, so that the same frame gives the same input bits.
@@ -54,10 +47,7 @@ pub fn write_frames(states: &[&State], modality: Modality, layout: FrameLayout, 
     }
     let pixels = size * size;
     out.par_chunks_mut(plane).zip(states.par_iter()).try_for_each(|(dst, s)| {
-        let bytes = match modality {
-            Modality::Gray => &s.gray,
-            Modality::Depth => &s.depth,
-        };
+        let bytes = s.frames(modality);
         if bytes.len() != plane {
             return Err(ModelError::BadFrames(format!(
                 "a {size}x{size} state holds {} bytes of frames, not {plane}",

@@ -28,7 +28,6 @@ pub mod weights;
 pub use arch::{TrunkDims, PAPER_FRAME_SIZE};
 pub use error::ModelError;
 pub use greedy::GreedyMode;
-pub use input::Modality;
 pub use params::NetParams;
 pub use pnet::Pnet;
 pub use qnet::{DualQnet, Stream};
@@ -50,7 +49,7 @@ pub(crate) fn noise_state(size: usize, seed: u8) -> crate::State {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Action, State};
+    use crate::{Action, Modality, State};
 
     fn output_shapes(size: usize) {
         let dims = TrunkDims::new(size).unwrap();

@@ -2,8 +2,9 @@
 //! each the conv trunk → FC1 256 → ReLU → 4 q-values (paper 3.1, 4.5).
 
 use super::arch::{TrunkDims, FC1_UNITS};
-use super::input::{frames_tensor, Modality};
+use super::input::frames_tensor;
 use super::layers::ConvTrunk;
+use crate::Modality;
 use crate::{State, NUM_ACTIONS};
 use candle_core::{Module, Result, Tensor};
 use candle_nn::{Linear, VarBuilder};

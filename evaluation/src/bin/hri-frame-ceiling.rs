@@ -4,6 +4,7 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use hri_common::model::PAPER_FRAME_SIZE;
 use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings, PnetTarget, TrainingSource};
 use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
@@ -16,7 +17,7 @@ use std::process::ExitCode;
 #[command(name = "hri-frame-ceiling", version)]
 struct Cli {
     /// Frame size (the paper: 198).
-    #[arg(long, default_value_t = 198)]
+    #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
     frame_size: usize,
     /// Adam's step size.
     #[arg(long, default_value_t = 3e-4)]

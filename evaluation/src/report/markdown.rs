@@ -11,7 +11,7 @@ use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
 use crate::protocol::Study;
 use crate::test_set::PredictionSpread;
-use hri_common::{Action, NUM_ACTIONS};
+use hri_common::{Action, Events, NUM_ACTIONS};
 use hri_learner::stats::EpisodeStats;
 use std::fmt::Write;
 
@@ -400,7 +400,7 @@ fn table1(md: &mut String, r: &ReportResults) {
             })
         })
     };
-    for (i, name) in ["all", "handshake", "eye contact", "smile"].iter().enumerate() {
+    for (i, name) in std::iter::once("all").chain(Events::NAMES).enumerate() {
         let _ = writeln!(
             md,
             "| {name} | {} ({}) | {} | {} | {} | {} |",
@@ -457,17 +457,14 @@ fn pnet_spread(md: &mut String, r: &ReportResults) {
     let get = |f: &dyn Fn(&PredictionSpread) -> f64| {
         num(r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| f(&a.spread))), 3)
     };
-    for (j, name) in ["handshake", "eye contact", "smile"].iter().enumerate() {
+    for (j, name) in Events::NAMES.iter().enumerate() {
         let _ = writeln!(md, "| {name} | {} | {} | {} |", get(&|s| s.mean[j]), get(&|s| s.sd[j]), get(&|s| s.rate[j]));
     }
     md.push('\n');
     for seed in &r.seeds {
         if let Some(a) = seed.model("qnet_im").and_then(|m| m.pnet_test.as_ref()) {
-            let triple: Vec<&str> = ["handshake", "eye contact", "smile"]
-                .iter()
-                .zip(a.spread.top_rounded)
-                .filter_map(|(name, on)| on.then_some(*name))
-                .collect();
+            let triple: Vec<&str> =
+                Events::NAMES.iter().zip(a.spread.top_rounded).filter_map(|(name, on)| on.then_some(*name)).collect();
             let triple = if triple.is_empty() { "no event".to_string() } else { triple.join(", ") };
             let _ = writeln!(
                 md,
@@ -487,7 +484,7 @@ fn table2(md: &mut String, c: &Columns) {
         .map(|(m, mode)| if *m == "random" { "random".to_string() } else { format!("{} {mode}", c.label(m)) })
         .collect();
     let _ = writeln!(md, "| | {} |\n|{}", header.join(" | "), " --- |".repeat(header.len() + 1));
-    for (row, name) in ["overall", "W", "LTH", "H", "HS"].iter().enumerate() {
+    for (row, name) in std::iter::once("overall").chain(Action::ALL.map(Action::short_name)).enumerate() {
         let cells: Vec<String> = paper::F1_COLUMNS
             .iter()
             .enumerate()
@@ -523,7 +520,7 @@ fn table3(md: &mut String, c: &Columns) {
         "| | Qnet_d TPR | TNR | FPR | FNR | Acc | Qnet_im TPR | TNR | FPR | FNR | Acc |\n|{}",
         " --- |".repeat(11)
     );
-    for (row, name) in ["overall", "W", "LTH", "H", "HS"].iter().enumerate() {
+    for (row, name) in std::iter::once("overall").chain(Action::ALL.map(Action::short_name)).enumerate() {
         let mut cells = Vec::new();
         for (model, theirs) in [("qnet_d", &paper::CONFUSION_QNET_D), ("qnet_im", &paper::CONFUSION_QNET_IM)] {
             for k in 0..5 {

@@ -2,7 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use hri_broker::Endpoints;
+use hri_broker::ClientArgs;
+use hri_common::model::PAPER_FRAME_SIZE;
 use hri_common::reward::{RewardMode, RewardTable, Rounding};
 use hri_learner::backend::BackendChoice;
 use hri_learner::live::{LiveMode, LiveRun};
@@ -77,14 +78,10 @@ struct TrainLiveArgs {
     #[arg(long, default_value_t = 1)]
     publish_every: u64,
     /// Frame side of the fleet's states (the actors' --frame-size).
-    #[arg(long, default_value_t = 198)]
+    #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
     frame_size: usize,
-    /// Zenoh client config [default: the local profile's learner.json5, embedded].
-    #[arg(long)]
-    zenoh: Option<PathBuf>,
-    /// Connect to this router instead of the config's (repeatable).
-    #[arg(long)]
-    connect: Vec<String>,
+    #[command(flatten)]
+    client: ClientArgs,
     /// The replay shard to sample from.
     #[arg(long, default_value = "main")]
     shard: String,
@@ -227,8 +224,8 @@ fn train_live(args: TrainLiveArgs) -> Result<()> {
     hri_common::model::TrunkDims::new(args.frame_size)?;
     let config = args.settings.config(args.frame_size)?;
     let run = LiveRun {
-        zenoh: hri_broker::ConfigSource::given_or_local(args.zenoh, "learner.json5"),
-        endpoints: Endpoints { listen: vec![], connect: args.connect },
+        zenoh: args.client.source("learner.json5"),
+        endpoints: args.client.endpoints(),
         shard: args.shard,
         out: args.out,
         episodes: args.episodes,

@@ -3,7 +3,8 @@
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use hri_broker::router::wait_for_shutdown;
-use hri_broker::Endpoints;
+use hri_broker::ClientArgs;
+use hri_common::model::PAPER_FRAME_SIZE;
 use hri_learner::replay_service::export::{export, ExportFilter, SOURCES_FILE};
 use hri_learner::replay_service::{run_replay, ReplayConfig};
 use std::path::PathBuf;
@@ -60,12 +61,8 @@ fn parse_range(s: &str) -> Result<(u64, Option<u64>), String> {
 
 #[derive(Args)]
 struct ServeArgs {
-    /// Zenoh client config [default: the local profile's replay.json5, embedded].
-    #[arg(long)]
-    zenoh: Option<PathBuf>,
-    /// Connect to this router instead of the config's (repeatable).
-    #[arg(long)]
-    connect: Vec<String>,
+    #[command(flatten)]
+    client: ClientArgs,
     /// The shard's name in the key space.
     #[arg(long, default_value = "main")]
     shard: String,
@@ -80,7 +77,7 @@ struct ServeArgs {
     segment_steps: u64,
     /// Frame side of the fleet's steps (the actors' --frame-size); a step of
     /// another size is refused and counted.
-    #[arg(long, default_value_t = 198)]
+    #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
     frame_size: usize,
     /// Milliseconds between log syncs (and acknowledgements).
     #[arg(long, default_value_t = 20)]
@@ -128,8 +125,7 @@ fn run_export(args: ExportArgs) -> Result<()> {
 async fn serve(cli: ServeArgs) -> Result<()> {
     let shutdown = wait_for_shutdown();
     hri_common::fleet::keys::check_id("shard", &cli.shard)?;
-    let zenoh = hri_broker::ConfigSource::given_or_local(cli.zenoh, "replay.json5");
-    let session = hri_broker::open(&zenoh, &Endpoints { listen: vec![], connect: cli.connect }).await?;
+    let session = hri_broker::open(&cli.client.source("replay.json5"), &cli.client.endpoints()).await?;
     let config = ReplayConfig {
         shard: cli.shard,
         capacity: cli.capacity.max(1),

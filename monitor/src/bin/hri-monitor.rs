@@ -2,21 +2,20 @@
 
 use anyhow::{bail, Result};
 use clap::Parser;
-use hri_broker::{ConfigSource, Endpoints};
+use hri_broker::ClientArgs;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "hri-monitor", version, about = "Watch the fleet: a live web page and /metrics, read-only")]
+#[command(
+    name = "hri-monitor",
+    version,
+    about = "Watch the fleet: a live web page and /metrics, read-only",
+    after_help = "On the secure profile: --zenoh broker-config/secure/monitor.json5, with HRI_ZENOH_SECRETS and \
+                  HRI_ZENOH_CREDENTIALS (the monitor's user)."
+)]
 struct Cli {
-    /// Zenoh client config [default: the local profile's monitor.json5,
-    /// embedded]. On the secure profile: broker-config/secure/monitor.json5,
-    /// with HRI_ZENOH_SECRETS and HRI_ZENOH_CREDENTIALS (the monitor's user).
-    #[arg(long)]
-    zenoh: Option<PathBuf>,
-    /// Connect to this router instead of the config's (repeatable).
-    #[arg(long)]
-    connect: Vec<String>,
+    #[command(flatten)]
+    client: ClientArgs,
     /// Where to serve the page (port 0: any free port, printed at start).
     #[arg(long, default_value = "127.0.0.1:9180")]
     listen: SocketAddr,
@@ -32,17 +31,16 @@ struct Cli {
 
 #[tokio::main]
 async fn main() -> Result<()> {
-    hri_common::telemetry::init_tracing();
+    hri_messages::telemetry::init_tracing();
     let cli = Cli::parse();
-    hri_common::fleet::keys::check_id("shard", &cli.shard)?;
+    hri_messages::fleet::keys::check_id("shard", &cli.shard)?;
     if !cli.listen.ip().is_loopback() {
         tracing::warn!(listen = %cli.listen, "the page has no login: anyone who reaches this address sees the fleet");
     }
     if cli.frames && std::env::var_os(hri_broker::session::CREDENTIALS_ENV).is_some() {
         tracing::warn!("--frames on a profile with access control: only a role that may read steps gets frames (the monitor role may not)");
     }
-    let source = ConfigSource::given_or_local(cli.zenoh, "monitor.json5");
-    let session = match hri_broker::open(&source, &Endpoints { listen: vec![], connect: cli.connect }).await {
+    let session = match hri_broker::open(&cli.client.source("monitor.json5"), &cli.client.endpoints()).await {
         Ok(s) => s,
         Err(e) => bail!("{e}"),
     };

@@ -2,8 +2,6 @@
 // /events) redraws it. Plain DOM and SVG, no library.
 "use strict";
 
-const ACTIONS = ["W", "LTH", "H", "HS"];
-const EVENTS = ["handshake", "eye contact", "smile"];
 const COLOURS = ["#4c78a8", "#f58518", "#54a24b", "#e45756"];
 
 function el(tag, attrs, ...children) {
@@ -33,7 +31,8 @@ function levels(values, names) {
 
 function state(up) { return el("span", { className: up ? "up" : "down" }, up ? "up" : "down"); }
 
-function drawRobots(robots, staleAfter) {
+// names: the snapshot's action_names and event_names, in the shares' order.
+function drawRobots(robots, staleAfter, names) {
   const body = document.querySelector("#robots tbody");
   body.replaceChildren(...robots.map(r => el("tr",
     { "data-robot": `${r.site}/${r.robot}`, "data-up": String(r.up), "data-version": String(r.version) },
@@ -44,8 +43,8 @@ function drawRobots(robots, staleAfter) {
     el("td", {}, String(r.outbox_depth)),
     el("td", { className: "version" }, r.version ? `v${r.version}` : "none yet"),
     el("td", {}, r.epsilon.toFixed(3)),
-    el("td", {}, shares(r.action_shares, ACTIONS)),
-    el("td", {}, levels(r.event_shares, EVENTS)),
+    el("td", {}, shares(r.action_shares, names.actions)),
+    el("td", {}, levels(r.event_shares, names.events)),
   )));
   const windows = [...new Set(robots.map(r => r.window))];
   document.getElementById("window-note").textContent = robots.length
@@ -136,7 +135,7 @@ function drawFrames(snapshot) {
 }
 
 function draw(snapshot) {
-  drawRobots(snapshot.robots, snapshot.stale_after_s);
+  drawRobots(snapshot.robots, snapshot.stale_after_s, { actions: snapshot.action_names, events: snapshot.event_names });
   drawLearner(snapshot.learner);
   drawReplay(snapshot.replay);
   drawFrames(snapshot);

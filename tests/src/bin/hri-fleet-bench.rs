@@ -33,7 +33,7 @@ use hri_broker::{load_config, Endpoints};
 use hri_common::fleet::keys::{ALL_STEPS, QNET};
 use hri_common::fleet::{RobotId, WeightsMessage, WeightsSigner};
 use hri_common::model::weights::encode_weights;
-use hri_common::model::{NetKind, NetParams, TrunkDims, WeightsMeta};
+use hri_common::model::{NetKind, NetParams, TrunkDims, WeightsMeta, PAPER_FRAME_SIZE};
 use hri_tests::blank_step_message;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -49,7 +49,7 @@ struct Cli {
     #[command(subcommand)]
     role: Option<Role>,
     /// Frame side of the steps and weights (the paper's 198).
-    #[arg(long, default_value_t = 198)]
+    #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
     frame_size: usize,
     /// Steps in all per ingest run (split among the publishers).
     #[arg(long, default_value_t = 960)]

@@ -9,7 +9,8 @@ use crate::error::Result;
 use crate::replay_memory::Transition;
 use candle_core::{DType, Device, Tensor};
 use hri_common::model::input::{frames_tensor, one_hot};
-use hri_common::model::{DualQnet, Modality, NetKind, NetParams, Pnet, Stream, TrunkDims};
+use hri_common::model::{DualQnet, NetKind, NetParams, Pnet, Stream, TrunkDims};
+use hri_common::Modality;
 use hri_common::{State, NUM_ACTIONS, NUM_EVENTS};
 use optim::{sgd_step, Adam, CentredRmsProp};
 

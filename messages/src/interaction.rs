@@ -77,6 +77,10 @@ pub struct Events {
 }
 
 impl Events {
+    /// The events' names for people, in Pnet's order (paper 3: handshake,
+    /// eye contact, smile).
+    pub const NAMES: [&'static str; NUM_EVENTS] = ["handshake", "eye contact", "smile"];
+
     /// The events as the 0/1 vector Pnet predicts, in the order handshake, eye contact, smile.
     pub fn as_array(self) -> [f32; NUM_EVENTS] {
         [self.handshake as u8 as f32, self.eye_contact as u8 as f32, self.smile as u8 as f32]
@@ -104,7 +108,42 @@ pub struct State {
     pub depth: Vec<u8>,
 }
 
+/// The two frame modalities of a state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Modality {
+    Gray,
+    Depth,
+}
+
+impl Modality {
+    pub const ALL: [Modality; 2] = [Modality::Gray, Modality::Depth];
+
+    /// `gray` or `depth`: the modality's name in file names and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Modality::Gray => "gray",
+            Modality::Depth => "depth",
+        }
+    }
+}
+
 impl State {
+    /// The frames of one modality: `FRAMES_PER_STATE` planes, oldest first.
+    pub fn frames(&self, modality: Modality) -> &[u8] {
+        match modality {
+            Modality::Gray => &self.gray,
+            Modality::Depth => &self.depth,
+        }
+    }
+
+    /// [`State::frames`], to write into.
+    pub fn frames_mut(&mut self, modality: Modality) -> &mut Vec<u8> {
+        match modality {
+            Modality::Gray => &mut self.gray,
+            Modality::Depth => &mut self.depth,
+        }
+    }
+
     /// A black, far state: useful as a blank to draw into.
     pub fn blank(frame_size: usize) -> State {
         let n = FRAMES_PER_STATE * frame_size * frame_size;

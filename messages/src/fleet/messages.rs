@@ -14,7 +14,10 @@ use super::wire::{decode, encode, MessageKind, WireError};
 use crate::{Action, Events, State, Step, FRAMES_PER_STATE};
 use serde::{Deserialize, Serialize};
 
-/// Frame sides accepted on the wire (the nets take 100 and up).
+/// The largest frame side anywhere in the fleet: on the wire, in a
+/// dataset and in the learner's config (the nets take 100 and up). 16
+/// frames of 1024x1024 as f32 are 64 MiB a state, beyond what a minibatch
+/// of the learner can hold on a small machine.
 pub const MAX_FRAME_SIZE: usize = 1024;
 
 fn invalid(kind: MessageKind, reason: impl Into<String>) -> WireError {
