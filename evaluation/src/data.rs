@@ -11,11 +11,11 @@
 //! so the three never share arrivals.
 
 use crate::error::{EvalError, Result};
-use hri_actor::policy::RandomPolicy;
-use hri_actor::record::collect;
-use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
 use hri_common::dataset::DatasetReader;
 use hri_common::Step;
+use hri_sim::place::{SceneConfig, SimEnvironment, PRESETS};
+use hri_sim::policy::RandomPolicy;
+use hri_sim::record::collect;
 use std::path::PathBuf;
 use tracing::info;
 

@@ -11,9 +11,9 @@ pub enum EvalError {
     #[error(transparent)]
     Dataset(#[from] hri_common::dataset::DatasetError),
     #[error(transparent)]
-    Scene(#[from] hri_actor::sim::SceneConfigError),
+    Scene(#[from] hri_sim::place::SceneConfigError),
     #[error("recording in the simulator failed: {0}")]
-    Record(#[from] hri_actor::record::RecordError),
+    Record(#[from] hri_sim::record::RecordError),
     #[error("tensor operation failed: {0}")]
     Tensor(#[from] candle_core::Error),
     #[error("i/o error on \"{}\": {source}", path.display())]

@@ -6,7 +6,7 @@
 //! held-out validation set stops improving; the best round's weights are
 //! then scored on the test set (the report's: the same scenes, seeds and
 //! random policy). Beside it: the majority guess and the hidden oracle (the
-//! best possible predictor that knows the hidden world, `hri_actor::oracle`).
+//! best possible predictor that knows the hidden world, `hri_sim::oracle`).
 //! The oracle is the upper bound of any predictor; the frame ceiling is what
 //! the frames let a Pnet reach, and the figure a trained Pnet is read against.
 //! It measures the world: it is not tuned, and nothing else trains with it.
@@ -23,16 +23,16 @@ use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
 use crate::probe_reading::{ProbeReading, PROBE_OUTPUTS};
 use crate::test_set::{score_predictions, PnetAccuracy};
-use hri_actor::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
-use hri_actor::oracle::fork_scene;
-use hri_actor::oracle::OracleSettings;
-use hri_actor::policy::RandomPolicy;
-use hri_actor::record::collect;
-use hri_actor::sim::SimEnvironment;
 use hri_common::{Action, Events, State, Step, NUM_EVENTS};
 use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
+use hri_sim::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
+use hri_sim::oracle::fork_scene;
+use hri_sim::oracle::OracleSettings;
+use hri_sim::place::SimEnvironment;
+use hri_sim::policy::RandomPolicy;
+use hri_sim::record::collect;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};

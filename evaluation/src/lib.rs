@@ -15,7 +15,7 @@
 //!
 //! The binary `hri-report` (in `src/bin`) parses arguments and calls [`report::run_report`].
 
-/// Moved to `hri_common` so the oracle (`hri_actor::oracle`) scores its policies the same way.
+/// Moved to `hri_common` so the oracle (`hri_sim::oracle`) scores its policies the same way.
 pub use hri_common::confusion;
 pub mod data;
 pub mod error;

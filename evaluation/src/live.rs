@@ -7,12 +7,12 @@
 
 use crate::error::Result;
 use crate::nets;
-use hri_actor::policy::Policy;
-use hri_actor::record::{run_policy, RecordError};
-use hri_actor::sim::{SceneConfig, SimEnvironment};
 use hri_common::model::Pnet;
 use hri_common::reward::{RewardTable, Rounding};
 use hri_common::{Action, Events, NUM_ACTIONS, NUM_EVENTS};
+use hri_sim::place::{SceneConfig, SimEnvironment};
+use hri_sim::policy::Policy;
+use hri_sim::record::{run_policy, RecordError};
 use serde::{Deserialize, Serialize};
 
 /// What a policy did in one scene.

@@ -1,11 +1,11 @@
 //! The `hri-learner` binary as a user runs it: train offline, resume, and clear
 //! errors for broken input.
 
-use hri_actor::env::toy::ToyEnvironment;
-use hri_actor::policy::RandomPolicy;
-use hri_actor::record::record;
-use hri_actor::ToyScene;
 use hri_common::dataset::DatasetWriter;
+use hri_sim::env::toy::ToyEnvironment;
+use hri_sim::policy::RandomPolicy;
+use hri_sim::record::record;
+use hri_sim::ToyScene;
 use std::path::Path;
 use std::process::Command;
 

@@ -5,7 +5,7 @@
 //! put returns Ok). Also the robots' own checks, which hold behind a router
 //! without access control: signed weights and the replay's content chain.
 
-use hri_actor::env::robot::protocol::{Command, CommandKind, FrameBundle, PROTOCOL_VERSION};
+use hri_actor::robot::protocol::{Command, CommandKind, FrameBundle, PROTOCOL_VERSION};
 use hri_broker::fleet::{
     actor_summary, make_secrets, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, LearnerSpec,
     SigningKeys,

@@ -4,10 +4,6 @@
 pub mod foreign;
 pub mod web;
 
-use hri_actor::env::toy::ToyEnvironment;
-use hri_actor::policy::RandomPolicy;
-use hri_actor::record::collect;
-use hri_actor::ToyScene;
 use hri_common::model::greedy::{greedy_action, GreedyMode};
 use hri_common::model::input::{frames_tensor, one_hot};
 use hri_common::model::{DualQnet, Pnet, Stream};
@@ -15,6 +11,10 @@ use hri_common::reward::correct_predictions;
 use hri_common::Modality;
 use hri_common::{Action, State, Step, NUM_EVENTS};
 use hri_learner::TrainConfig;
+use hri_sim::env::toy::ToyEnvironment;
+use hri_sim::policy::RandomPolicy;
+use hri_sim::record::collect;
+use hri_sim::ToyScene;
 use rand::SeedableRng;
 
 /// The message `hri-outbox-writer` stores under `seq`: different for every

@@ -2,25 +2,25 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hri_actor::contact_sheet::{contact_sheet_scaled, step_caption};
-use hri_actor::env::playback::DatasetPlayback;
-use hri_actor::env::robot::detector::{DriverDetections, EventDetector, OpenCvDetector};
-use hri_actor::env::robot::{RobotEnvironment, RobotSettings};
-use hri_actor::env::toy::ToyEnvironment;
-use hri_actor::env::Environment;
 use hri_actor::fleet::follower::{WeightsTrust, MAX_VERSION_JUMP};
 use hri_actor::fleet::{run_actor, ActorRun, EpsilonSchedule, EpsilonScope};
-use hri_actor::oracle::table::{calibration_lines, scene_lines};
-use hri_actor::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings};
-use hri_actor::policy::{Policy, QnetPolicy, RandomPolicy};
-use hri_actor::record::{record, summary_lines};
-use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
-use hri_actor::ToyScene;
+use hri_actor::robot::detector::{DriverDetections, EventDetector, OpenCvDetector};
+use hri_actor::robot::{RobotEnvironment, RobotSettings};
 use hri_broker::router::wait_for_shutdown;
 use hri_broker::ClientArgs;
 use hri_common::dataset::{DatasetReader, DatasetWriter};
 use hri_common::fleet::{RobotId, WeightsKey};
 use hri_common::model::PAPER_FRAME_SIZE;
+use hri_sim::contact_sheet::{contact_sheet_scaled, step_caption};
+use hri_sim::env::playback::DatasetPlayback;
+use hri_sim::env::toy::ToyEnvironment;
+use hri_sim::env::Environment;
+use hri_sim::oracle::table::{calibration_lines, scene_lines};
+use hri_sim::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings};
+use hri_sim::place::{SceneConfig, SimEnvironment, PRESETS};
+use hri_sim::policy::{Policy, QnetPolicy, RandomPolicy};
+use hri_sim::record::{record, summary_lines};
+use hri_sim::ToyScene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -41,7 +41,7 @@ struct Cli {
 enum EnvKind {
     /// The simulated public place (--scene picks it).
     Sim,
-    /// The toy scene (actor/src/toy_scene.rs).
+    /// The toy scene (sim/src/toy_scene.rs).
     Toy,
     /// A recorded dataset played back (needs --from).
     Playback,

@@ -11,10 +11,10 @@
 //! message from freezing a robot: without it, a version of 2^40 would make
 //! every later version of the learner look old.
 
-use crate::policy::checked_qnet;
 use hri_common::fleet::keys::{QNET, QNET_LATEST};
 use hri_common::fleet::{WeightsKey, WeightsMessage};
 use hri_common::model::DualQnet;
+use hri_sim::policy::checked_qnet;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::Arc;

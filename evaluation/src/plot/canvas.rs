@@ -1,7 +1,7 @@
 //! An RGB image to draw on, clipped at its edges, and its PNG encoding.
 
 use crate::error::{io, EvalError, Result};
-use hri_actor::contact_sheet::font::{glyph_or_unknown, text_height, text_width, ADVANCE, GLYPH_WIDTH};
+use hri_sim::contact_sheet::font::{glyph_or_unknown, text_height, text_width, ADVANCE, GLYPH_WIDTH};
 use std::path::Path;
 
 pub type Rgb = [u8; 3];

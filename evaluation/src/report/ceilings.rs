@@ -1,5 +1,5 @@
 //! The oracle's ceilings beside the learned figures (docs/design.md §9, issue 18):
-//! `hri_actor::oracle` forks the hidden world of every test-set state, so
+//! `hri_sim::oracle` forks the hidden world of every test-set state, so
 //! each Pnet figure has the best possible predictor's beside it, and each
 //! Qnet's greedy policy is compared, state by state, with the policy a
 //! perfect predictor's reward of the same objective would choose.
@@ -10,9 +10,9 @@
 use crate::data::{preset_scenes, scene_seed, Purpose};
 use crate::error::{EvalError, Result};
 use crate::protocol::{ModelSpec, Profile};
-use hri_actor::oracle::forks::StateForks;
-use hri_actor::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings, SceneOracle};
 use hri_common::Step;
+use hri_sim::oracle::forks::StateForks;
+use hri_sim::oracle::{analyse, fork_scene, objectives_to_print, OracleSettings, SceneOracle};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -33,7 +33,7 @@ pub struct ReportOracle {
 
 impl ReportOracle {
     /// The oracle policy of `spec`'s objective.
-    pub fn policy_of(&self, spec: &ModelSpec) -> Option<&hri_actor::oracle::objectives::ObjectivePolicy> {
+    pub fn policy_of(&self, spec: &ModelSpec) -> Option<&hri_sim::oracle::objectives::ObjectivePolicy> {
         self.pooled.policies.iter().find(|p| p.name == spec.label)
     }
 }

@@ -6,8 +6,8 @@ use super::results::{mean_sd, MeanSd, ReportResults};
 use crate::error::{io, EvalError, Result};
 use crate::plot::{BarChart, BarSeries, Canvas, LineChart, LineSeries};
 use crate::protocol::Study;
-use hri_actor::contact_sheet::contact_sheet_scaled;
 use hri_common::{Action, Step, NUM_ACTIONS};
+use hri_sim::contact_sheet::contact_sheet_scaled;
 use std::path::Path;
 
 /// Frames in the decision sheets are shown at least this many pixels wide.

@@ -322,7 +322,7 @@ fn ceilings(md: &mut String, r: &ReportResults, c: &Columns) {
          cross-fitted (the likely outcome from half the forks, scored on the other half).\n",
         o.pooled.states, o.forks, o.seconds
     );
-    for line in hri_actor::oracle::table::calibration_lines(&o.scenes) {
+    for line in hri_sim::oracle::table::calibration_lines(&o.scenes) {
         let _ = writeln!(md, "{line}");
     }
     let _ = writeln!(
@@ -374,7 +374,7 @@ fn table1(md: &mut String, r: &ReportResults) {
         r.oracle.as_ref().map_or("-".to_string(), |o| {
             // One predictor per place, as the frames show which place it is.
             let places: Vec<_> = o.scenes.iter().map(|s| (s.states, s.predictability.label_and_action)).collect();
-            let l = hri_actor::oracle::ceilings::weighted_by_states(&places);
+            let l = hri_sim::oracle::ceilings::weighted_by_states(&places);
             if l.all == 0.0 {
                 return "-".to_string();
             }

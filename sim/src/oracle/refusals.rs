@@ -7,7 +7,7 @@
 
 use super::ceilings::CONFIDENT;
 use super::forks::StateForks;
-use crate::sim::world::World;
+use crate::place::world::World;
 use hri_common::Action;
 use serde::{Deserialize, Serialize};
 

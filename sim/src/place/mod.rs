@@ -2,7 +2,7 @@
 //! developed, tested and evaluated on, since the paper's 14 days of real
 //! interactions are not public.
 //!
-//! - [`scene_config`]: a place as a TOML file (presets in `actor/scenes/`);
+//! - [`scene_config`]: a place as a TOML file (presets in `sim/scenes/`);
 //! - [`person`]: a person's position, trajectory, gaze, activity and hidden engagement;
 //! - [`world`]: the crowd and the robot's head, second by second;
 //! - [`hidden`]: the world stepped as the environment steps it, without rendering;

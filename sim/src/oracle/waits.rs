@@ -5,8 +5,8 @@
 //! for an action (a talker in profile against a free person in profile, a
 //! phone held at the chest, a back turned).
 
-use crate::sim::evaluator::{busy_with, counts_for_label, looking, Busy};
-use crate::sim::render::FrameView;
+use crate::place::evaluator::{busy_with, counts_for_label, looking, Busy};
+use crate::place::render::FrameView;
 use serde::{Deserialize, Serialize};
 
 /// What keeps the people in view of a W-labelled state busy: every kind
@@ -74,20 +74,20 @@ impl WaitSplit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::person::{Activity, Facing, Intent};
-    use crate::sim::world::World;
+    use crate::place::person::{Activity, Facing, Intent};
+    use crate::place::world::World;
 
     #[test]
     fn a_w_state_is_split_by_what_keeps_the_people_in_view_busy() {
-        let mut world = World::new(crate::sim::SceneConfig::preset("reception").unwrap(), 1);
+        let mut world = World::new(crate::place::SceneConfig::preset("reception").unwrap(), 1);
         let mut at = |x: f32, y: f32, activity: Activity, facing: Facing| world.standing_pose(x, y, activity, facing);
         let talker = at(0.3, 3.0, Activity::Talking, Facing::Side);
         let phone = at(-0.3, 3.5, Activity::Phone, Facing::Down);
         let free = at(0.0, 4.0, Activity::Free, Facing::Side);
         let behind = at(0.0, -2.0, Activity::Free, Facing::Side);
         let far = at(0.0, 7.0, Activity::Free, Facing::Side);
-        let leaving = crate::sim::person::PersonPose { intent: Intent::Leaving, facing: Facing::Away, ..free };
-        let looking_talker = crate::sim::person::PersonPose { facing: Facing::Robot, ..talker };
+        let leaving = crate::place::person::PersonPose { intent: Intent::Leaving, facing: Facing::Away, ..free };
+        let looking_talker = crate::place::person::PersonPose { facing: Facing::Robot, ..talker };
         assert_eq!(wait_case(&[]), Some(vec![]));
         // Nobody counts who is behind the camera or beyond 6 m.
         assert_eq!(wait_case(&FrameView::still_state(vec![behind, far])), Some(vec![]));

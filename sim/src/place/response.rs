@@ -288,7 +288,7 @@ pub const BUSY_ENDS: f32 = 0.05;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::person::{Appearance, Person};
+    use crate::place::person::{Appearance, Person};
 
     fn toy_person(activity: Activity, intent: Intent) -> Person {
         let look = Appearance { height: 1.7, clothes: 100, skin: 180, hair: 60 };

@@ -1,5 +1,5 @@
 //! A public place described as a TOML file: who comes, how they move, what the
-//! room looks like, how noisy the sensors are. The presets in `actor/scenes/`
+//! room looks like, how noisy the sensors are. The presets in `sim/scenes/`
 //! are such files; a user copies one to describe their own place.
 //!
 //! The human response model (how people react to the robot) is not part of a
@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// The presets shipped in `actor/scenes/`, by name.
+/// The presets shipped in `sim/scenes/`, by name.
 pub const PRESETS: [(&str, &str); 3] = [
     ("cafeteria", include_str!("../../scenes/cafeteria.toml")),
     ("reception", include_str!("../../scenes/reception.toml")),

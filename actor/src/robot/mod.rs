@@ -20,11 +20,11 @@ pub mod detector;
 pub mod protocol;
 pub mod resize;
 
-use super::{EnvError, Environment, Observation, Outcome};
-use crate::policy::Choice;
 use detector::{DetectError, EventDetector};
 use hri_common::fleet::{RobotId, RobotIoCounts};
 use hri_common::{Action, Events, State};
+use hri_sim::env::{EnvError, Environment, Observation, Outcome};
+use hri_sim::policy::Choice;
 use protocol::{
     BundleError, Command, CommandKind, DriverError, DriverEvents, FrameBundle, Retry, FRAMES_PER_STEP, PROTOCOL_VERSION,
 };

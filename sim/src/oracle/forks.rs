@@ -5,9 +5,9 @@
 
 use super::lone::LoneCase;
 use super::refusals::HandshakeCase;
-use crate::sim::evaluator::Busy;
-use crate::sim::hidden::step_world;
-use crate::sim::world::World;
+use crate::place::evaluator::Busy;
+use crate::place::hidden::step_world;
+use crate::place::world::World;
 use crate::toy_scene::toy_response;
 use hri_common::{Action, Events, NUM_ACTIONS, NUM_EVENTS};
 use rand::SeedableRng;
@@ -156,7 +156,7 @@ mod tests {
 
     #[test]
     fn forks_of_a_world_leave_it_unchanged_and_repeat_for_a_seed() {
-        let config = crate::sim::SceneConfig::preset("reception").unwrap();
+        let config = crate::place::SceneConfig::preset("reception").unwrap();
         let mut world = World::new(config, 3);
         world.reset();
         let people = world.people.clone();

@@ -15,7 +15,7 @@
 //!
 //! Every learned figure of a report is read against these ceilings. The run
 //! visits the very states `hri-actor test-set` records for the same scene and
-//! seed ([`crate::sim::hidden`] steps the world as the environment does).
+//! seed ([`crate::place::hidden`] steps the world as the environment does).
 
 pub mod ceilings;
 pub mod forks;
@@ -26,9 +26,9 @@ pub mod table;
 pub mod targets;
 pub mod waits;
 
+use crate::place::hidden::HiddenSim;
+use crate::place::SceneConfig;
 use crate::policy::{Policy, RandomPolicy};
-use crate::sim::hidden::HiddenSim;
-use crate::sim::SceneConfig;
 use ceilings::{EyeContactAfterLabel, LabelPredictability, Predictability};
 use forks::{ForkableWorld, StateForks};
 use hri_common::reward::{RewardMode, RewardTable, Rounding};
@@ -181,8 +181,8 @@ pub fn scene_oracle(
 mod tests {
     use super::forks::ToyWorld;
     use super::*;
+    use crate::place::SimEnvironment;
     use crate::record::collect;
-    use crate::sim::SimEnvironment;
     use hri_common::NUM_EVENTS;
 
     #[test]

@@ -96,7 +96,7 @@ pub fn check_handshake_ratio(oracles: &[SceneOracle]) -> TargetCheck {
 mod tests {
     use super::*;
     use crate::oracle::{objectives_to_print, scene_oracle, OracleSettings};
-    use crate::sim::scene_config::SceneConfig;
+    use crate::place::scene_config::SceneConfig;
     use rand::{Rng, SeedableRng};
 
     fn failures(o: &SceneOracle) -> Vec<String> {
@@ -108,7 +108,7 @@ mod tests {
     /// model that loses a target fails here.
     #[test]
     fn the_presets_meet_the_calibration_targets() {
-        let oracles: Vec<SceneOracle> = crate::sim::PRESETS
+        let oracles: Vec<SceneOracle> = crate::place::PRESETS
             .iter()
             .map(|(name, _)| {
                 let config = SceneConfig::preset(name).unwrap();
@@ -128,7 +128,7 @@ mod tests {
     #[test]
     fn new_places_within_the_presets_ranges_meet_the_same_targets() {
         let presets: Vec<SceneConfig> =
-            crate::sim::PRESETS.iter().map(|(n, _)| SceneConfig::preset(n).unwrap()).collect();
+            crate::place::PRESETS.iter().map(|(n, _)| SceneConfig::preset(n).unwrap()).collect();
         let range = |f: &dyn Fn(&SceneConfig) -> f32| {
             let v: Vec<f32> = presets.iter().map(f).collect();
             (v.iter().cloned().fold(f32::MAX, f32::min), v.iter().cloned().fold(f32::MIN, f32::max))

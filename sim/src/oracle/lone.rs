@@ -4,9 +4,9 @@
 //! says of them, so this split tells which cue a predictor must read there
 //! to say H: their gaze, what they do, or both.
 
-use crate::sim::evaluator::{busy_with, counts_for_label, looking, Busy};
-use crate::sim::render::FrameView;
-use crate::sim::response::NEAR_M;
+use crate::place::evaluator::{busy_with, counts_for_label, looking, Busy};
+use crate::place::render::FrameView;
+use crate::place::response::NEAR_M;
 use hri_common::Action;
 use serde::{Deserialize, Serialize};
 
@@ -97,18 +97,18 @@ impl LoneSplit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::person::{Activity, Facing};
-    use crate::sim::world::World;
+    use crate::place::person::{Activity, Facing};
+    use crate::place::world::World;
 
     #[test]
     fn one_person_standing_at_a_distance_is_split_by_gaze_and_activity() {
-        let mut world = World::new(crate::sim::SceneConfig::preset("reception").unwrap(), 1);
+        let mut world = World::new(crate::place::SceneConfig::preset("reception").unwrap(), 1);
         let mut at = |x: f32, y: f32, activity: Activity, facing: Facing| world.standing_pose(x, y, activity, facing);
         let free = at(0.2, 3.0, Activity::Free, Facing::Side);
         let looking = at(0.2, 3.0, Activity::Free, Facing::Robot);
         let phone = at(0.2, 3.0, Activity::Phone, Facing::Down);
         let near = at(0.2, 1.2, Activity::Free, Facing::Side);
-        let walking = crate::sim::person::PersonPose { stride: Some(1.0), ..free };
+        let walking = crate::place::person::PersonPose { stride: Some(1.0), ..free };
         let behind = at(0.0, -2.0, Activity::Free, Facing::Side);
         assert_eq!(lone_case(&FrameView::still_state(vec![free])), Some(LoneCase::Free));
         assert_eq!(lone_case(&FrameView::still_state(vec![looking])), Some(LoneCase::FreeLooking));
@@ -122,7 +122,7 @@ mod tests {
         // The case's label is the evaluators'.
         for p in [free, looking, phone] {
             let frames = FrameView::still_state(vec![p]);
-            assert_eq!(lone_case(&frames).unwrap().label(), crate::sim::evaluator::evaluator_label(&frames));
+            assert_eq!(lone_case(&frames).unwrap().label(), crate::place::evaluator::evaluator_label(&frames));
         }
 
         let split = LoneSplit::of([LoneCase::Free, LoneCase::Free, LoneCase::FreeLooking, LoneCase::Busy(Busy::Phone)]);

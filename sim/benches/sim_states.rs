@@ -2,13 +2,13 @@
 //! (people, response model, events, evaluator label and the 16 frames of the
 //! next state) and the rendering alone, per preset, at 198x198 and 100x100.
 //!
-//! `cargo bench -p hri-actor --bench sim_states [-- STEPS]`; the target is
+//! `cargo bench -p hri-sim --bench sim_states [-- STEPS]`; the target is
 //! at least 200 states per second at 198x198 (docs/design.md §8).
 
-use hri_actor::env::Environment;
-use hri_actor::sim::render::Renderer;
-use hri_actor::sim::{SceneConfig, SimEnvironment, PRESETS};
 use hri_common::Action;
+use hri_sim::env::Environment;
+use hri_sim::place::render::Renderer;
+use hri_sim::place::{SceneConfig, SimEnvironment, PRESETS};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 

@@ -1,6 +1,7 @@
 //! The environment an actor acts in, behind one trait: the toy scene, the
-//! simulated public place (`crate::sim`), recorded datasets played back as if
-//! live, and a real robot over the robot protocol (`robot`, docs/robot-protocol.md).
+//! simulated public place ([`crate::place`]), recorded datasets played back as
+//! if live, and a real robot over the robot protocol (`hri_actor::robot`,
+//! docs/robot-protocol.md).
 //!
 //! The protocol is the paper's interaction step: the actor observes s(t),
 //! chooses a(t), the environment executes it and reports the events e(t+1)
@@ -9,7 +10,6 @@
 //! produced twice.
 
 pub mod playback;
-pub mod robot;
 pub mod toy;
 
 use crate::policy::Choice;

@@ -742,7 +742,7 @@ mod tests {
                 let last = w.recent().last().unwrap();
                 let p = last.people.iter().find(|q| q.id == id).unwrap();
                 assert!(
-                    crate::sim::detector::face_in_frame(last, p),
+                    crate::place::detector::face_in_frame(last, p),
                     "{a:?} at ({x}, {y}), {height} m: {:?}",
                     last.head
                 );
@@ -780,7 +780,7 @@ mod tests {
             let shown: Vec<_> =
                 w.recent().iter().filter_map(|v| v.people.iter().find(|q| q.id == id).copied()).collect();
             let last = shown.last().unwrap();
-            assert_eq!(last.facing, crate::sim::person::Facing::Away);
+            assert_eq!(last.facing, crate::place::person::Facing::Away);
             assert!(last.stride.is_some());
             assert_eq!(evaluator::evaluator_label(w.recent()), Action::Wait);
             // Only then does it change the response: the next action meets someone going away.

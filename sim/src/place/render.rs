@@ -29,7 +29,7 @@ impl FrameView {
     /// light, `people` as given in every frame (for tests).
     #[cfg(test)]
     pub fn still_state(people: Vec<PersonPose>) -> Vec<FrameView> {
-        vec![FrameView { head: HeadPose::default(), light: 1.0, people }; crate::sim::world::SECONDS_PER_STEP]
+        vec![FrameView { head: HeadPose::default(), light: 1.0, people }; crate::place::world::SECONDS_PER_STEP]
     }
 }
 
@@ -357,8 +357,8 @@ impl Canvas<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::person::Intent;
-    use crate::sim::world::{HeadGoal, World};
+    use crate::place::person::Intent;
+    use crate::place::world::{HeadGoal, World};
 
     /// A preset without noise, flicker or drift, and nobody arriving: pixels are exact.
     pub(crate) fn quiet_config() -> SceneConfig {
