@@ -552,7 +552,7 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
         .iter()
         .map(|a| a.to_string())
         .collect();
-        let mut rec = cmd.start(bins, "hri-actor", "record-replay-fed", &record, None, &logs)?;
+        let mut rec = cmd.start(bins, "hri-sim", "record-replay-fed", &record, None, &logs)?;
         if !rec.wait_timeout(Duration::from_secs(600))?.success() {
             return Err(failed("record-replay-fed", rec.log_tail(10)));
         }

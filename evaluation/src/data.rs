@@ -4,7 +4,7 @@
 //! policy: the training data (what the fleet's robots record at epsilon 1) and
 //! a labelled test set recorded the same way from other arrivals (the paper's
 //! 560 random-policy steps). Either can instead be read from dataset folders
-//! (`hri-actor record` / `hri-actor test-set` output, or a user's own data).
+//! (`hri-sim record` / `hri-sim test-set` output, or a user's own data).
 //!
 //! Seeds: scene `k` of the training data uses `data_seed * 1000 + k`, the test
 //! set `data_seed * 1000 + 100 + k`, and the live runs `data_seed * 1000 + 200 + k`,

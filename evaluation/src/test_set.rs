@@ -127,7 +127,7 @@ pub fn labels(steps: &[Step]) -> Result<Vec<Action>> {
         .map(|s| {
             s.label.ok_or_else(|| {
                 EvalError::Config(format!(
-                    "test step {} of episode {} has no evaluator label: a test set must be recorded with labels (hri-actor test-set)",
+                    "test step {} of episode {} has no evaluator label: a test set must be recorded with labels (hri-sim test-set)",
                     s.index, s.episode
                 ))
             })

@@ -12,12 +12,15 @@
 //!   world, the ceilings of every learned figure, the calibration targets;
 //! - [`record`]: running an environment with a policy into a dataset folder;
 //! - [`contact_sheet`]: one state's frames, action, events and label as a PNG;
+//! - [`cli`]: the environment flags and recording, as `hri-sim` and
+//!   `hri-actor run` take them;
 //! - [`toy_scene`]: a minimal synthetic world whose event rules are known,
 //!   used by the learning tests.
 //!
 //! It stands apart from the fleet's actor so that the evaluation, which runs
 //! the simulator and the oracle but never the fleet, builds without Zenoh.
 
+pub mod cli;
 pub mod contact_sheet;
 pub mod env;
 pub mod oracle;

@@ -7,7 +7,8 @@
 use hri_broker::processes::{free_port, Binaries};
 use std::process::Command;
 
-const BINARIES: [&str; 6] = ["hri-fleet", "hri-router", "hri-replay", "hri-learner", "hri-actor", "hri-monitor"];
+const BINARIES: [&str; 7] =
+    ["hri-fleet", "hri-router", "hri-replay", "hri-learner", "hri-actor", "hri-sim", "hri-monitor"];
 
 #[test]
 fn hri_fleet_copied_out_of_the_checkout_runs_the_main_job_from_an_empty_folder() {

@@ -26,7 +26,7 @@ struct Cli {
     /// Train on these dataset folders instead of recording in the simulator (repeatable).
     #[arg(long = "train-data")]
     train_data: Vec<PathBuf>,
-    /// Test on these labelled dataset folders (`hri-actor test-set`) instead of the simulated test set (repeatable).
+    /// Test on these labelled dataset folders (`hri-sim test-set`) instead of the simulated test set (repeatable).
     #[arg(long = "test-data")]
     test_data: Vec<PathBuf>,
     /// Tensor library for training: candle (the default) or tch (a build with `--features tch`).

@@ -24,7 +24,7 @@ pub const ORACLE_FORKS: usize = 64;
 pub struct ReportOracle {
     pub forks: usize,
     pub seconds: f64,
-    /// Scene by scene, with the objectives `hri-actor oracle` prints: the calibration table.
+    /// Scene by scene, with the objectives `hri-sim oracle` prints: the calibration table.
     pub scenes: Vec<SceneOracle>,
     /// The whole test set, in its order, with one objective per model of the
     /// run (its reward under the profile's rounding), named by the model's label.

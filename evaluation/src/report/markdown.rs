@@ -318,7 +318,7 @@ fn ceilings(md: &mut String, r: &ReportResults, c: &Columns) {
         md,
         "The simulator encodes the paper's premise (6.3: people respond predictably to the fitting action; `docs/simulator.md`), \
          so this run checks our implementation of the method, not the premise. The oracle forked the hidden world of each of the {} \
-         test states {} times per action ({:.1} s; `hri-actor oracle` prints the same per scene). Best possible accuracies are \
+         test states {} times per action ({:.1} s; `hri-sim oracle` prints the same per scene). Best possible accuracies are \
          cross-fitted (the likely outcome from half the forks, scored on the other half).\n",
         o.pooled.states, o.forks, o.seconds
     );

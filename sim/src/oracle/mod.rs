@@ -14,7 +14,7 @@
 //!   evaluator's action more than it follows W.
 //!
 //! Every learned figure of a report is read against these ceilings. The run
-//! visits the very states `hri-actor test-set` records for the same scene and
+//! visits the very states `hri-sim test-set` records for the same scene and
 //! seed ([`crate::place::hidden`] steps the world as the environment does).
 
 pub mod ceilings;
@@ -46,7 +46,7 @@ pub struct OracleSettings {
     pub steps: usize,
     /// Forks per state and action, split in two halves (even, so both are equal).
     pub forks: usize,
-    /// Seeds the scene and the policy as `hri-actor test-set --seed` does.
+    /// Seeds the scene and the policy as `hri-sim test-set --seed` does.
     pub seed: u64,
 }
 

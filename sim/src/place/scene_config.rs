@@ -196,7 +196,7 @@ impl SceneConfig {
                 bad(key, format!("must be in [{lo}, {hi}], got {v}"))
             }
         };
-        // The name becomes a folder name (`hri-actor test-set`): keep it to one path component.
+        // The name becomes a folder name (`hri-sim test-set`): keep it to one path component.
         if self.name.is_empty()
             || self.name.len() > 64
             || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')

@@ -1,4 +1,4 @@
-//! `hri-actor test-set`: the paper's 560-step random-policy test set per
+//! `hri-sim test-set`: the paper's 560-step random-policy test set per
 //! preset, checked from the recorded data (steps.csv), not from the
 //! simulator's own tables: every evaluator label occurs, and the events
 //! respond to the actions as docs/simulator.md says.
@@ -18,7 +18,7 @@ fn test_sets_hold_every_label_and_events_follow_the_actions() {
     let dir = tempfile::tempdir().unwrap();
     // Frame size 100 keeps the test quick; labels and events do not depend on it
     // (checked below against 198).
-    let out = Command::new(env!("CARGO_BIN_EXE_hri-actor"))
+    let out = Command::new(env!("CARGO_BIN_EXE_hri-sim"))
         .args(["test-set", "--frame-size", "100", "--out"])
         .arg(dir.path())
         .output()
@@ -93,7 +93,7 @@ fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 fn two_runs_with_one_seed_write_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     for run in ["a", "b"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_hri-actor"))
+        let out = Command::new(env!("CARGO_BIN_EXE_hri-sim"))
             .args(["test-set", "--scene", "cafeteria", "--steps", "12", "--frame-size", "100", "--seed", "3", "--out"])
             .arg(dir.path().join(run))
             .output()
@@ -109,7 +109,7 @@ fn two_runs_with_one_seed_write_the_same_bytes() {
 fn the_frame_size_changes_the_pixels_only() {
     let dir = tempfile::tempdir().unwrap();
     for n in ["100", "198"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_hri-actor"))
+        let out = Command::new(env!("CARGO_BIN_EXE_hri-sim"))
             .args(["test-set", "--scene", "reception", "--steps", "60", "--frame-size", n, "--out"])
             .arg(dir.path().join(n))
             .output()

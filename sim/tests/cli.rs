@@ -1,12 +1,12 @@
-//! The `hri-actor` commands as a user runs them.
+//! The `hri-sim` commands as a user runs them.
 
 use hri_common::dataset::DatasetReader;
 use hri_common::model::weights::save_weights;
 use hri_common::model::{NetKind, NetParams, TrunkDims, WeightsMeta};
 use std::process::Command;
 
-fn actor() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hri-actor"))
+fn sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hri-sim"))
 }
 
 fn run_ok(cmd: &mut Command) -> String {
@@ -21,7 +21,7 @@ fn records_the_toy_scene_with_random_and_qnet_policies_and_plays_back() {
     let dir = tempfile::tempdir().unwrap();
     let toy = dir.path().join("toy");
     let text = run_ok(
-        actor()
+        sim()
             .args(["record", "--env", "toy", "--frame-size", "100", "--steps", "12", "--episode-steps", "5", "--out"])
             .arg(&toy),
     );
@@ -35,7 +35,7 @@ fn records_the_toy_scene_with_random_and_qnet_policies_and_plays_back() {
         .unwrap();
     let greedy = dir.path().join("greedy");
     let text = run_ok(
-        actor()
+        sim()
             .args(["record", "--scene", "reception", "--frame-size", "100", "--steps", "6", "--qnet"])
             .arg(&weights)
             .arg("--out")
@@ -48,7 +48,7 @@ fn records_the_toy_scene_with_random_and_qnet_policies_and_plays_back() {
     // Playback re-records the recorded actions, whatever the policy chose.
     let replayed = dir.path().join("replayed");
     let text = run_ok(
-        actor().args(["record", "--env", "playback", "--steps", "100", "--from"]).arg(&toy).arg("--out").arg(&replayed),
+        sim().args(["record", "--env", "playback", "--steps", "100", "--from"]).arg(&toy).arg("--out").arg(&replayed),
     );
     assert!(text.contains("the recording ended before 100 steps"), "{text}");
     let a = DatasetReader::open(&toy).unwrap().read_all().unwrap();
@@ -63,7 +63,7 @@ fn mismatched_frame_sizes_and_bad_arguments_are_refused() {
     let params = NetParams::new(NetKind::Qnet, TrunkDims::new(120).unwrap(), 4).unwrap();
     save_weights(&weights, WeightsMeta { net: NetKind::Qnet, version: 1, frame_size: 120 }, &params.export().unwrap())
         .unwrap();
-    let out = actor()
+    let out = sim()
         .args(["record", "--steps", "2", "--qnet"])
         .arg(&weights)
         .arg("--out")
@@ -73,33 +73,39 @@ fn mismatched_frame_sizes_and_bad_arguments_are_refused() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("takes 120x120 frames"));
 
-    let out = actor().args(["record", "--env", "playback", "--out"]).arg(dir.path().join("y")).output().unwrap();
+    let out = sim().args(["record", "--env", "playback", "--out"]).arg(dir.path().join("y")).output().unwrap();
+    assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs --from"));
-    let out = actor().args(["record", "--frame-size", "64", "--out"]).arg(dir.path().join("z")).output().unwrap();
+    let out = sim().args(["record", "--frame-size", "64", "--out"]).arg(dir.path().join("z")).output().unwrap();
+    assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("smallest size that works is 100"));
+    // A robot acts in the fleet, not in a recording.
+    let out = sim().args(["record", "--env", "robot", "--out"]).arg(dir.path().join("r")).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hri-actor run --env robot"));
 }
 
 #[test]
 fn a_contact_sheet_is_a_png_of_the_recorded_state() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("cafe");
-    run_ok(actor().args(["record", "--frame-size", "100", "--steps", "3", "--out"]).arg(&data));
+    run_ok(sim().args(["record", "--frame-size", "100", "--steps", "3", "--out"]).arg(&data));
     let png = dir.path().join("sheet.png");
-    let text = run_ok(actor().args(["contact-sheet", "--step", "2", "--dataset"]).arg(&data).arg("--out").arg(&png));
+    let text = run_ok(sim().args(["contact-sheet", "--step", "2", "--dataset"]).arg(&data).arg("--out").arg(&png));
     assert!(text.contains("wrote"), "{text}");
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
     let info = decoder.read_info().unwrap().info().clone();
     assert!(info.width > 8 * 100 && info.height > 2 * 100, "{}x{}", info.width, info.height);
 
     let out =
-        actor().args(["contact-sheet", "--step", "9", "--dataset"]).arg(&data).arg("--out").arg(&png).output().unwrap();
+        sim().args(["contact-sheet", "--step", "9", "--dataset"]).arg(&data).arg("--out").arg(&png).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no step 9 in episode 0"));
 }
 
 #[test]
 fn a_scene_file_is_checked_and_a_bad_one_refused_with_key_and_reason() {
     let dir = tempfile::tempdir().unwrap();
-    let text = run_ok(actor().args(["scene", "common-room"]));
+    let text = run_ok(sim().args(["scene", "common-room"]));
     assert!(text.contains("name = \"common-room\""));
     let mine = dir.path().join("atrium.toml");
     std::fs::write(
@@ -107,7 +113,7 @@ fn a_scene_file_is_checked_and_a_bad_one_refused_with_key_and_reason() {
         text.replace("common-room", "atrium").replace("parties_per_minute = 1.5", "parties_per_minute = -2.0"),
     )
     .unwrap();
-    let out = actor()
+    let out = sim()
         .args(["record", "--steps", "2", "--frame-size", "100", "--scene"])
         .arg(&mine)
         .arg("--out")
@@ -118,7 +124,7 @@ fn a_scene_file_is_checked_and_a_bad_one_refused_with_key_and_reason() {
     assert!(!out.status.success() && err.contains("`arrivals.parties_per_minute` must be in [0, 60], got -2"), "{err}");
     std::fs::write(&mine, text.replace("common-room", "atrium")).unwrap();
     let ok = run_ok(
-        actor()
+        sim()
             .args(["record", "--steps", "2", "--frame-size", "100", "--scene"])
             .arg(&mine)
             .arg("--out")
