@@ -82,11 +82,12 @@ cargo build --workspace --all-targets --locked
 took
 
 step "format check"
-if rustfmt --version >/dev/null 2>&1; then
-  cargo fmt --all -- --check
-else
-  echo "rustfmt is not installed with this toolchain: format not checked"
+if ! rustfmt --version >/dev/null 2>&1; then
+  # A check that cannot run fails, and says what to install.
+  echo "FAILED: rustfmt is not installed with this toolchain; install it with: rustup component add rustfmt"
+  exit 1
 fi
+cargo fmt --all -- --check
 
 step "supply chain: cargo deny (licences, bans, sources; deny.toml says why each exception)"
 timeout 10m bash scripts/setup-cargo-deny.sh
@@ -188,6 +189,11 @@ sed 's/^/  - /' "$HRI_SKIP_LOG"
 [ "$py_skip" = 0 ] || grep -E '^SKIPPED' "$logs/pytest.txt" | sed 's/^/  - /' || true
 [ "$rust_ign" = 0 ] && [ "$tch_ign" = 0 ] || failed_suites+=("ignored tests: a test that does not run is not a pass")
 [ $((rust_fail + py_fail + tch_fail)) = 0 ] || failed_suites+=("failed tests (above)")
+# The tch suite runs the tests under learner/src/backend/ by a filter; a
+# filter that matched fewer (a module renamed, say) would pass with nothing run.
+tch_expected=$(grep -rho '#\[test\]' learner/src/backend | wc -l)
+[ "$tch_pass" -ge "$tch_expected" ] ||
+  failed_suites+=("the tch suite ran $tch_pass of the $tch_expected tests under learner/src/backend/")
 for f in "${failed_suites[@]}"; do echo "FAILED: $f"; done
 total_skip=$((skips + py_skip))
 echo "tests: $((rust_pass - skips + py_pass + tch_pass)) passed, $((rust_fail + py_fail + tch_fail)) failed, $total_skip skipped"

@@ -195,12 +195,14 @@ fn an_outage_of_the_router_loses_no_step_and_does_not_slow_the_robots() {
     let _router = bench.router("router-2");
     println!("router down from {:.1} s to {:.1} s", down_at.as_secs_f64(), started.elapsed().as_secs_f64());
 
+    let mut digests = std::collections::HashMap::new();
     for a in &mut actors {
         let line = bench.finish(a);
         println!(
             "{}/{}: {} steps at {:.1} steps/s, outbox {}, {} resends",
             line.site, line.robot, line.steps, line.steps_per_second, line.outbox_depth, line.resends
         );
+        digests.insert(line.site.clone(), line.digest.clone());
         assert_eq!((line.steps, line.outbox_depth, line.acknowledged), (STEPS, 0, STEPS as u64));
         // The outage was real: the robot had to resend what the router dropped.
         assert!(line.resends > 0, "no resend: the outage did not bite");
@@ -213,6 +215,9 @@ fn an_outage_of_the_router_loses_no_step_and_does_not_slow_the_robots() {
         let r = stats.robots.iter().find(|r| r.robot.site == site).unwrap();
         println!("replay holds {} steps of {site} ({} duplicates dropped)", r.stored, r.duplicates);
         assert_eq!((r.stored, r.next_expected), (STEPS as u64, STEPS as u64), "{site}");
+        // The same steps, not only as many: the content chain of what the
+        // robot took equals the one of what the replay service stored.
+        assert_eq!(digests[site].as_deref(), Some(r.digest.as_str()), "{site}: stored steps differ from those taken");
     }
     assert_eq!(stats.in_memory, 2 * STEPS as u64);
 }
@@ -308,8 +313,13 @@ fn the_replay_log_exports_as_a_dataset_that_reads_back_and_trains() {
     let mut train = start(&bench.bins, "hri-learner", "train-offline", &args, &bench.logs()).unwrap();
     let status = train.wait_timeout(Duration::from_secs(300)).unwrap();
     assert!(status.success(), "{}", train.log_tail(20));
-    let checkpoints = std::fs::read_dir(&learner).unwrap().count();
-    assert!(checkpoints > 0, "train-offline wrote nothing in {}", learner.display());
+    // It trained on the exported steps: one learning phase that replayed
+    // them, with a finite Pnet loss, saved as the newest checkpoint.
+    let ckpt = hri_learner::checkpoint::load_latest(&learner).unwrap().expect("a checkpoint of train-offline");
+    assert_eq!(ckpt.progress.episodes_done, 1);
+    let phase = &ckpt.history[0];
+    assert!(phase.transitions >= 40 && phase.minibatches > 0, "{phase:?}");
+    assert!(phase.pnet_loss.is_some_and(f32::is_finite), "{phase:?}");
 }
 
 #[test]

@@ -101,7 +101,8 @@ impl SiteNetwork {
 
     /// Drops `percent` of the site's TCP packets, both ways, at random.
     fn loss(&self, percent: u32) -> Result<(), String> {
-        let rule = format!("meta l4proto tcp numgen random mod 100 < {percent} drop");
+        // The counter says how many packets the rule dropped (`dropped`).
+        let rule = format!("meta l4proto tcp numgen random mod 100 < {percent} counter drop");
         let script = format!(
             "table inet hri-loss {{\n chain out {{ type filter hook output priority 0; {rule}; }}\n chain in {{ type filter hook input priority 0; {rule}; }}\n}}\n"
         );
@@ -110,6 +111,17 @@ impl SiteNetwork {
         let loaded = self.exec(&["nft", "-f", &file.display().to_string()]);
         let _ = std::fs::remove_file(&file);
         loaded
+    }
+
+    /// Packets the loss rule dropped so far, both ways.
+    fn dropped(&self) -> u64 {
+        let mut all = vec!["ip", "netns", "exec", &self.ns];
+        all.extend_from_slice(&["nft", "list", "table", "inet", "hri-loss"]);
+        let out = Command::new(all[0]).args(&all[1..]).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        // "... counter packets 12 bytes 3456 drop", once per chain.
+        let words: Vec<&str> = text.split_whitespace().collect();
+        words.windows(2).filter(|w| w[0] == "packets").map(|w| w[1].parse::<u64>().unwrap()).sum()
     }
 
     fn no_loss(&self) {
@@ -227,16 +239,25 @@ fn a_site_link_down_for_a_minute_then_lossy_loses_no_step_and_does_not_slow_the_
 
     // Then 5% random loss on the site's packets, both ways.
     {
-        let before = taken(&outbox, &session);
+        let (before, stored_before) = (taken(&outbox, &session), counts(&session).unwrap().next_expected);
         net.loss(LOSS_PERCENT).unwrap();
         std::thread::sleep(LOSS_FOR);
         let (taken_lossy, stored_lossy) = (taken(&outbox, &session), counts(&session).unwrap().next_expected);
+        let dropped = net.dropped();
         net.no_loss();
         println!(
-            "{LOSS_PERCENT}% loss for {} s: {} steps taken, the replay service at {stored_lossy} of {taken_lossy} when it ended",
+            "{LOSS_PERCENT}% loss for {} s: {dropped} packets dropped, {} steps taken, the replay service at {stored_lossy} of {taken_lossy} when it ended",
             LOSS_FOR.as_secs(),
             taken_lossy - before
         );
+        // The rule bit, the robot kept its pace, and steps still got through.
+        assert!(dropped > 0, "the loss rule dropped no packet");
+        let during = taken_lossy - before;
+        assert!(
+            during as f64 >= 0.9 * RATE * LOSS_FOR.as_secs_f64(),
+            "the robot slowed down under loss: {during} steps"
+        );
+        assert!(stored_lossy > stored_before, "no step reached the replay service under {LOSS_PERCENT}% loss");
     }
 
     std::thread::sleep(Duration::from_secs(2));

@@ -650,8 +650,14 @@ fn the_main_jobs_settings_complete_on_the_secure_profile() {
         ..small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
+    println!("{}", report.render());
     assert!(report.every_step_stored_once());
     assert!(report.monitor_url.is_some());
+    // Every episode published, and every robot acted on the newest weights at the end.
+    assert_eq!(report.newest_version(), 3, "{:?}", report.episodes);
+    for a in &report.actors {
+        assert_eq!(a.final_version, 3, "{}/{} did not end on the newest weights", a.site, a.robot);
+    }
 }
 
 /// A local-profile router (no access control at all: the misconfigured
@@ -714,15 +720,30 @@ fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
     let mut actors: Vec<Proc> = ["cafeteria", "reception"].iter().map(|s| fleet.actor(s, 0)).collect();
     let spec = small_learner(fleet.dir.path().join("learner"), 1);
     let logs = fleet.dir.path().join("logs");
+    // The learner's own signed weights, as they travel: kept for the third forgery.
+    let session = fleet.session();
+    let signed: Arc<std::sync::Mutex<Option<(Vec<u8>, Vec<u8>)>>> = Arc::default();
+    let keep = signed.clone();
+    let weights_heard = session
+        .declare_subscriber(QNET)
+        .callback(move |sample| {
+            if let Some(signature) = sample.attachment() {
+                *keep.lock().unwrap() = Some((sample.payload().to_bytes().to_vec(), signature.to_bytes().to_vec()));
+            }
+        })
+        .wait()
+        .unwrap();
     let mut learner = fleet.cmd.start(&fleet.bins, "hri-learner", "learner-1", &fleet.cmd.learner(&spec), None, &logs);
     let first = learner.as_mut().unwrap().wait_timeout(Duration::from_secs(300)).unwrap();
     assert!(first.success(), "{}", learner.unwrap().log_tail(20));
     std::thread::sleep(Duration::from_secs(2));
 
-    // The attack of issue 19: version 2^40 of real weights, unsigned, then
-    // signed by a key that is not the learner's, then the learner's own
-    // signed message with its version rewritten.
-    let session = fleet.session();
+    // Three forgeries: version 2^40 of real weights, unsigned; the same
+    // signed by a key that is not the learner's; the learner's own signed
+    // message with its version rewritten, under the learner's signature.
+    // Taken before the forgeries: this session hears its own puts too.
+    let (payload, signature) = signed.lock().unwrap().clone().expect("the learner published signed weights");
+    drop(weights_heard);
     let real = fleet.dir.path().join("learner/checkpoints/episode-0001/qnet.safetensors");
     let forged = WeightsMessage {
         net: "qnet".into(),
@@ -735,6 +756,10 @@ fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
     session.put(QNET, forged.clone()).wait().unwrap();
     let stranger = WeightsSigner::from_seed(&[9; 32]).unwrap();
     session.put(QNET, forged.clone()).attachment(stranger.sign(&forged)).wait().unwrap();
+    let mut rewritten = WeightsMessage::from_bytes(&payload).unwrap();
+    assert_eq!(rewritten.version, 1, "the learner's first weights");
+    rewritten.version = 1 << 40;
+    session.put(QNET, rewritten.to_bytes()).attachment(signature).wait().unwrap();
     std::thread::sleep(Duration::from_secs(2));
 
     // The learner goes on: version 2 must reach every robot.
@@ -751,7 +776,10 @@ fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
         println!("{}: versions {:?}, {} weights messages refused", line.site, line.versions, refused);
         assert_eq!(line.final_version, 2, "{line:?}");
         assert!(line.versions.iter().all(|v| *v <= 2), "a forged version was taken: {line:?}");
-        assert!(log.contains("without a signature") && log.contains("signed by key"), "{log}");
+        assert_eq!(refused, 3, "each forgery refused once, nothing else: {log}");
+        for reason in ["without a signature", "signed by key", "does not verify"] {
+            assert!(log.contains(reason), "no refusal for {reason:?}: {log}");
+        }
     }
 }
 
