@@ -114,13 +114,34 @@ impl FleetReport {
     pub fn render(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!("fleet ran {:.0} s\n\n", self.seconds));
-        s.push_str("episode  version  transitions  pnet acc  reward  seconds  steps in replay\n");
+        s.push_str(
+            "episode  version  transitions  pnet acc  majority  reward  greedy W/LTH/H/HS (gray)  seconds  steps in replay\n",
+        );
+        let three = |x: Option<f32>| x.map_or("-".to_string(), |a| format!("{a:.3}"));
         for e in &self.episodes {
-            let acc = e.pnet_accuracy.map_or("-".to_string(), |a| format!("{a:.3}"));
+            let greedy: Vec<String> = e.greedy_shares[0].iter().map(|g| format!("{:.0}%", 100.0 * g)).collect();
             s.push_str(&format!(
-                "{:>7}  {:>7}  {:>11}  {:>8}  {:>6.3}  {:>7.1}  {:>15}\n",
-                e.version, e.version, e.transitions, acc, e.mean_reward, e.seconds, e.replay_steps
+                "{:>7}  {:>7}  {:>11}  {:>8}  {:>8}  {:>6.3}  {:>24}  {:>7.1}  {:>15}\n",
+                e.version,
+                e.version,
+                e.transitions,
+                three(e.pnet_accuracy),
+                three(e.pnet_majority),
+                e.mean_reward,
+                greedy.join(" "),
+                e.seconds,
+                e.replay_steps
             ));
+        }
+        s.push_str(
+            "(pnet acc: all three events right on the replayed transitions; majority: always guessing the most common \
+             triple on the same ones)\n",
+        );
+        if !self.episodes.is_empty() && self.episodes.iter().all(|e| (e.mean_reward + 0.1).abs() < 5e-4) {
+            s.push_str(
+                "(reward -0.100 everywhere: at one decimal a probability counts as right only below 0.05 or from 0.95, \
+                 and a young Pnet's are in between, so every step scores g(0) = -0.1)\n",
+            );
         }
         s.push_str(
             "\nrobot                     steps  stored in replay  content  steps/s  versions acted with  final version\n",
@@ -507,10 +528,16 @@ pub fn run_fleet(bins: &Binaries, o: &FleetOptions) -> Result<FleetReport, Proce
                 warn!(error = %e, "refused a message on the learner's episode key");
             }
             Ok(e) => {
-                let acc = e.pnet_accuracy.map_or("-".to_string(), |a| format!("{a:.3}"));
+                let three = |x: Option<f32>| x.map_or("-".to_string(), |a| format!("{a:.3}"));
                 println!(
-                    "learner: published weights v{} after {} transitions (pnet accuracy {acc}, mean reward {:.3}, {:.1} s; {} steps in replay)",
-                    e.version, e.transitions, e.mean_reward, e.seconds, e.replay_steps
+                    "learner: published weights v{} after {} transitions (pnet accuracy {}, majority guess {}, mean reward {:.3}, {:.1} s; {} steps in replay)",
+                    e.version,
+                    e.transitions,
+                    three(e.pnet_accuracy),
+                    three(e.pnet_majority),
+                    e.mean_reward,
+                    e.seconds,
+                    e.replay_steps
                 );
                 seen.lock().expect("episodes lock").push(e);
             }

@@ -334,7 +334,12 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
             transitions: episode.transitions,
             pnet_loss: episode.pnet_loss,
             pnet_accuracy: episode.pnet_accuracy_all,
+            pnet_majority: episode.pnet_majority_all,
             mean_reward: episode.mean_reward,
+            greedy_shares: episode.greedy_action_counts.map(|counts| {
+                let n = counts.iter().sum::<u64>().max(1) as f32;
+                counts.map(|c| c as f32 / n)
+            }),
             mean_abs_td_error: episode.mean_abs_td_error,
             mean_max_q: episode.mean_max_q,
             seconds: episode.seconds as f32,

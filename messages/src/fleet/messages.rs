@@ -11,7 +11,7 @@
 
 use super::keys::{check_id, RobotId};
 use super::wire::{decode, encode, MessageKind, WireError};
-use crate::{Action, Events, State, Step, FRAMES_PER_STATE};
+use crate::{Action, Events, State, Step, FRAMES_PER_STATE, NUM_ACTIONS};
 use serde::{Deserialize, Serialize};
 
 /// The largest frame side anywhere in the fleet: on the wire, in a
@@ -352,7 +352,13 @@ pub struct EpisodeReport {
     pub transitions: u64,
     pub pnet_loss: Option<f32>,
     pub pnet_accuracy: Option<f32>,
+    /// What always guessing the most common event triple scores on the same
+    /// transitions: the bar Pnet's accuracy is to be read against.
+    pub pnet_majority: Option<f32>,
     pub mean_reward: f32,
+    /// The share of the replayed states on which each action was the
+    /// greedy one before the step, W..HS, per stream (grayscale, depth).
+    pub greedy_shares: [[f32; NUM_ACTIONS]; 2],
     /// Mean |TD error| of the phase's minibatches, per stream (grayscale, depth).
     pub mean_abs_td_error: [f32; 2],
     /// Mean of the greedy max-Q over the phase's minibatches, per stream.
@@ -439,7 +445,9 @@ mod tests {
             transitions: 2,
             pnet_loss: None,
             pnet_accuracy: None,
+            pnet_majority: None,
             mean_reward: 0.0,
+            greedy_shares: [[0.25; NUM_ACTIONS]; 2],
             mean_abs_td_error: [0.5, 0.25],
             mean_max_q: [1.0, 2.0],
             seconds: 1.0,
@@ -448,7 +456,10 @@ mod tests {
         assert_eq!(EpisodeReport::from_bytes(&report.to_bytes()), Ok(report.clone()));
         let mut old_report = report.to_bytes();
         old_report[4..6].copy_from_slice(&2u16.to_le_bytes());
-        assert_eq!(EpisodeReport::from_bytes(&old_report), Err(WireError::Schema { found: 2, expected: 4 }));
+        assert_eq!(EpisodeReport::from_bytes(&old_report), Err(WireError::Schema { found: 2, expected: 5 }));
+        // The last schema's report (no majority guess, no greedy shares) too.
+        old_report[4..6].copy_from_slice(&4u16.to_le_bytes());
+        assert_eq!(EpisodeReport::from_bytes(&old_report), Err(WireError::Schema { found: 4, expected: 5 }));
         let mut schema_1 = bytes.clone();
         schema_1[4..6].copy_from_slice(&1u16.to_le_bytes());
         assert!(StepMessage::from_bytes(&schema_1).is_ok(), "a schema-1 step is still read");

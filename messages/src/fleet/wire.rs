@@ -14,7 +14,7 @@ use serde::Serialize;
 /// First bytes of every fleet message.
 pub const MAGIC: [u8; 4] = *b"HRIF";
 /// The newest schema of any kind of message (the highest [`schema_of`]).
-pub const SCHEMA_VERSION: u16 = 4;
+pub const SCHEMA_VERSION: u16 = 5;
 /// Magic, schema version (u16 LE), kind (u8).
 pub const HEADER_LEN: usize = 7;
 /// The largest message accepted, bytes: a sample chunk of 8 transitions at
@@ -71,21 +71,25 @@ pub enum WireError {
 /// - 2: the replay's stats carry each stream's content digest (issue 19);
 /// - 3: the replay's stats count refused sample requests;
 /// - 4: the learner's episode reports carry TD error and max-Q, and robots
-///   put their status (issue 28).
+///   put their status (issue 28);
+/// - 5: the episode reports carry the majority guess beside Pnet's accuracy
+///   and the greedy actions' shares.
 pub fn schema_of(kind: MessageKind) -> u16 {
     match kind {
-        MessageKind::EpisodeReport | MessageKind::RobotStatus => 4,
+        MessageKind::EpisodeReport => 5,
+        MessageKind::RobotStatus => 4,
         MessageKind::Stats => 3,
         _ => 2,
     }
 }
 
 /// The oldest schema whose body of `kind` is today's: every kind but the
-/// stats, the episode reports and the robots' status (new in 4) has kept its
-/// body since schema 1.
+/// stats, the episode reports (new in 5) and the robots' status (new in 4)
+/// has kept its body since schema 1.
 fn oldest_readable(kind: MessageKind) -> u16 {
     match kind {
-        MessageKind::EpisodeReport | MessageKind::RobotStatus => 4,
+        MessageKind::EpisodeReport => 5,
+        MessageKind::RobotStatus => 4,
         MessageKind::Stats => 3,
         _ => 1,
     }
