@@ -344,6 +344,7 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
             mean_max_q: episode.mean_max_q,
             seconds: episode.seconds as f32,
             replay_steps: fleet_steps,
+            last: version >= run.episodes,
         };
         publish(&session, LEARNER_EPISODE, report.to_bytes())?;
         info!(version, fleet_steps, checkpoint = %dir.display(), "published weights");

@@ -209,6 +209,7 @@ mod tests {
             mean_max_q: [0.3, 0.4],
             seconds: 2.0,
             replay_steps: 400,
+            last: false,
         });
         let text = render(&view.snapshot(Instant::now()));
         let lines = text.lines().map(|l| Ok(l.to_string()));

@@ -79,6 +79,9 @@ pub struct RobotRow {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LearnerRow {
     pub up: bool,
+    /// Gone after the newest report said it was its last phase: the run is
+    /// over, the learner did not die.
+    pub finished: bool,
     /// The newest [`EPISODES_KEPT`] reports, oldest first.
     pub episodes: Vec<EpisodeReport>,
     /// Reports seen since the monitor started.
@@ -224,6 +227,7 @@ impl FleetView {
             robots,
             learner: LearnerRow {
                 up: self.role_up("learner"),
+                finished: !self.role_up("learner") && self.episodes.back().is_some_and(|e| e.last),
                 episodes: self.episodes.iter().cloned().collect(),
                 episodes_seen: self.episodes_seen,
             },
@@ -314,5 +318,40 @@ mod tests {
         assert_eq!(stored, [("lab".into(), Some(15), false), ("reception".into(), Some(15), false)]);
         assert!(snap.replay.up && !snap.learner.up && !snap.frames);
         assert!(snap.robots[0].alive && snap.robots[0].duplicates == Some(0));
+    }
+
+    #[test]
+    fn a_learner_gone_after_its_last_phase_has_finished_one_gone_before_is_down() {
+        let report = |version, last| EpisodeReport {
+            version,
+            transitions: 10,
+            pnet_loss: None,
+            pnet_accuracy: None,
+            pnet_majority: None,
+            mean_reward: 0.0,
+            greedy_shares: [[0.25; 4]; 2],
+            mean_abs_td_error: [0.0; 2],
+            mean_max_q: [0.0; 2],
+            seconds: 1.0,
+            replay_steps: 0,
+            last,
+        };
+        let mut view = FleetView::new("main", false);
+        view.alive("hri/v1/alive/learner/main", true);
+        view.episode(report(1, false));
+        let learner = |v: &FleetView| {
+            let l = v.snapshot(Instant::now()).learner;
+            (l.up, l.finished)
+        };
+        assert_eq!(learner(&view), (true, false));
+        // Gone before its last phase: down.
+        view.alive("hri/v1/alive/learner/main", false);
+        assert_eq!(learner(&view), (false, false));
+        // Back, its last phase reported, then gone: finished.
+        view.alive("hri/v1/alive/learner/main", true);
+        view.episode(report(2, true));
+        assert_eq!(learner(&view), (true, false));
+        view.alive("hri/v1/alive/learner/main", false);
+        assert_eq!(learner(&view), (false, true));
     }
 }

@@ -118,6 +118,10 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     for event in ["handshake ", "eye contact ", "smile "] {
         assert!(tips.iter().any(|t| t.starts_with(event)), "no share named {event:?} in {tips:?}");
     }
+    // Its two phases done, the learner stops: the page says it finished,
+    // not that it is down.
+    let state = "return document.getElementById('learner-state').textContent";
+    browser.wait_for("the learner finished", Duration::from_secs(60), state, |v| v.as_str() == Some("finished"));
 
     // Without --frames there is no frame on the page, and none behind it.
     let images = browser.eval("return document.querySelectorAll('img').length");

@@ -366,6 +366,9 @@ pub struct EpisodeReport {
     pub seconds: f32,
     /// Steps stored in the replay service when the phase started.
     pub replay_steps: u64,
+    /// The learner's last phase of its run: it stops after publishing this,
+    /// so a learner gone after it has finished, not died.
+    pub last: bool,
 }
 
 impl EpisodeReport {
@@ -452,6 +455,7 @@ mod tests {
             mean_max_q: [1.0, 2.0],
             seconds: 1.0,
             replay_steps: 3,
+            last: false,
         };
         assert_eq!(EpisodeReport::from_bytes(&report.to_bytes()), Ok(report.clone()));
         let mut old_report = report.to_bytes();

@@ -72,8 +72,8 @@ pub enum WireError {
 /// - 3: the replay's stats count refused sample requests;
 /// - 4: the learner's episode reports carry TD error and max-Q, and robots
 ///   put their status (issue 28);
-/// - 5: the episode reports carry the majority guess beside Pnet's accuracy
-///   and the greedy actions' shares.
+/// - 5: the episode reports carry the majority guess beside Pnet's accuracy,
+///   the greedy actions' shares and whether the phase is the run's last.
 pub fn schema_of(kind: MessageKind) -> u16 {
     match kind {
         MessageKind::EpisodeReport => 5,

@@ -87,8 +87,9 @@ function lineChart(svg, series) {
 
 function drawLearner(learner) {
   const s = document.getElementById("learner-state");
-  s.className = learner.up ? "up" : "down";
-  s.textContent = learner.up ? "up" : "down";
+  // A learner gone after its last phase finished its run; one gone before died.
+  s.className = learner.up || learner.finished ? "up" : "down";
+  s.textContent = learner.up ? "up" : learner.finished ? "finished" : "down";
   const eps = learner.episodes;
   const last = eps[eps.length - 1];
   document.getElementById("learner-summary").textContent = last

@@ -195,6 +195,7 @@ fn main() -> Result<()> {
         mean_max_q: [0.0; 2],
         seconds: 0.0,
         replay_steps: 0,
+        last: false,
     }
     .to_bytes();
     // Signed with the leaked key where there is one, so that each reaches the
