@@ -137,7 +137,7 @@ impl State {
     }
 
     /// [`State::frames`], to write into.
-    pub fn frames_mut(&mut self, modality: Modality) -> &mut Vec<u8> {
+    pub fn frames_mut(&mut self, modality: Modality) -> &mut [u8] {
         match modality {
             Modality::Gray => &mut self.gray,
             Modality::Depth => &mut self.depth,

@@ -142,8 +142,9 @@ fn phase_grad(p: &Phases, ph: &[f32], gpad: &[f32], out: &mut [f32]) {
         match (p.kb, width) {
             (3, 2) => store(arch.dispatch(GradTile::<3, 2> { ph, rows: [rows(0), rows(1)], pw }), at, out),
             (3, _) => store(arch.dispatch(GradTile::<3, 1> { ph, rows: [rows(0)], pw }), at, out),
-            (_, 2) => store(arch.dispatch(GradTile::<2, 2> { ph, rows: [rows(0), rows(1)], pw }), at, out),
-            _ => store(arch.dispatch(GradTile::<2, 1> { ph, rows: [rows(0)], pw }), at, out),
+            (2, 2) => store(arch.dispatch(GradTile::<2, 2> { ph, rows: [rows(0), rows(1)], pw }), at, out),
+            (2, _) => store(arch.dispatch(GradTile::<2, 1> { ph, rows: [rows(0)], pw }), at, out),
+            (kb, _) => unreachable!("kernel_grad sends only k/s of 2 or 3 here, not {kb}"),
         }
         o += width;
     }
