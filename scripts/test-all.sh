@@ -10,8 +10,11 @@
 #     foreign-client test), robot/python with its test extras (its pytest and
 #     the end-to-end robot tests), the torch==2.13.0 wheel (libtorch, for the
 #     tch backend and its parity tests), cargo-deny;
+#   - mdbook 0.5.4, built once by cargo install into ~/.cache/hri-fleet/mdbook
+#     (docs/ as a book, book.toml);
 #   - the build, the format check, the check that nothing points outside the
-#     repository, cargo deny;
+#     repository, the book (mdbook build, then every internal link of it and
+#     of README.md checked: scripts/check-book-links.py), cargo deny;
 #   - the Rust tests (`cargo test --workspace`), the robot package's pytest,
 #     the libtorch backend's tests.
 #
@@ -88,6 +91,13 @@ if ! rustfmt --version >/dev/null 2>&1; then
   exit 1
 fi
 cargo fmt --all -- --check
+
+step "the book: mdbook build, internal links checked"
+timeout 10m bash scripts/setup-mdbook.sh
+eval "$(bash scripts/setup-mdbook.sh --env)"
+"$HRI_MDBOOK" build -d "$CARGO_TARGET_DIR/book"
+python3 scripts/check-book-links.py "$CARGO_TARGET_DIR/book"
+took
 
 step "supply chain: cargo deny (licences, bans, sources; deny.toml says why each exception)"
 timeout 10m bash scripts/setup-cargo-deny.sh

@@ -8,5 +8,6 @@
 //! The simulated place, the other environments, the policies and the
 //! recording tools are `hri-sim`'s.
 
+pub mod cli;
 pub mod fleet;
 pub mod robot;

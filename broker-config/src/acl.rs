@@ -344,33 +344,4 @@ mod tests {
         config.insert_json5("access_control", &acl.to_string()).unwrap();
         config.insert_json5("access_control", &site.to_string()).unwrap();
     }
-
-    #[test]
-    fn the_shipped_secure_router_holds_the_acl_of_the_main_jobs_robots() {
-        let robots: Vec<RobotId> =
-            [("cafeteria", "pepper-1"), ("reception", "pepper-1"), ("common-room", "pepper-1"), ("lab", "replay-1")]
-                .iter()
-                .map(|(s, r)| RobotId::new(s, r).unwrap())
-                .collect();
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("secure/router.json5");
-        let shipped = zenoh::Config::from_file(&path).unwrap();
-        let mut expected = zenoh::Config::default();
-        expected.insert_json5("access_control", &access_control(&robots).to_string()).unwrap();
-        let section =
-            |c: &zenoh::Config| serde_json::from_str::<Value>(&c.get_json("access_control").unwrap()).unwrap();
-        assert_eq!(
-            section(&shipped),
-            section(&expected),
-            "secure/router.json5 is stale: paste the output of `hri-router acl` for the main job's robots"
-        );
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("secure/site-router.json5");
-        let shipped = zenoh::Config::from_file(&path).unwrap();
-        let mut expected = zenoh::Config::default();
-        expected.insert_json5("access_control", &site_router_access_control("cafeteria", &robots).to_string()).unwrap();
-        assert_eq!(
-            section(&shipped),
-            section(&expected),
-            "secure/site-router.json5 is stale: paste `hri-router acl --site-router cafeteria` for the main job's robots"
-        );
-    }
 }

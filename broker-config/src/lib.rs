@@ -5,13 +5,13 @@
 //! - [`session`]: opening a session from one of them, with endpoint overrides
 //!   and the secrets that stay out of config files;
 //! - [`acl`]: the secure profile's access control (`secure/`);
-//! - [`router`]: the project's own router command (`hri-router`);
-//! - [`processes`], [`fleet`]: the whole fleet on one machine as separate
-//!   processes (`hri-fleet`, the main job), also used by the multi-process tests.
+//! - [`router`]: the project's own router command (`hri-router`), whose
+//!   arguments are [`cli`]'s.
+//!
+//! The whole fleet on one machine (`hri-fleet`) is the launcher's, `hri-launcher`.
 
 pub mod acl;
-pub mod fleet;
-pub mod processes;
+pub mod cli;
 pub mod profiles;
 pub mod router;
 pub mod session;

@@ -37,11 +37,6 @@ pub const SECURE: &[EmbeddedFile] = shipped!("secure":
 pub const MULTI_SITE: &[EmbeddedFile] =
     shipped!("multi-site": "central-client.json5", "central-router.json5", "site-actor.json5", "site-router.json5");
 
-/// The learner settings the main job trains with (the paper's algorithm,
-/// faster learning rates; `learner/configs/toy-fast.toml`). The learner crate
-/// depends on this one, so the file is read from its folder, not through it.
-pub const TOY_FAST_LEARNER: &str = include_str!("../../learner/configs/toy-fast.toml");
-
 /// The local profile's `name` (e.g. `actor.json5`).
 pub fn local(name: &str) -> Option<&'static EmbeddedFile> {
     LOCAL.iter().find(|f| f.name == name)
@@ -132,8 +127,6 @@ mod tests {
                 assert_eq!(f.text, std::fs::read_to_string(root.join(profile).join(f.name)).unwrap());
             }
         }
-        let toy = std::fs::read_to_string(root.join("../learner/configs/toy-fast.toml")).unwrap();
-        assert_eq!(TOY_FAST_LEARNER, toy);
     }
 
     #[test]

@@ -114,7 +114,7 @@ pub struct Endpoints {
 
 /// The Zenoh flags of every client binary (actor, learner, replay service,
 /// monitor), declared once: `--zenoh FILE` and `--connect LOCATOR`.
-#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize)]
 pub struct ClientArgs {
     /// Zenoh client config [default: this binary's config of the local
     /// profile, embedded; broker-config/README.md lists the profiles].

@@ -68,6 +68,11 @@ impl PnetLoss {
     }
 }
 
+/// The settings the main job trains with, `configs/toy-fast.toml`: the
+/// paper's algorithm with faster learning rates, so that learning shows in a
+/// few short episodes. Embedded, so the launcher runs from any folder.
+pub const TOY_FAST: &str = include_str!("../configs/toy-fast.toml");
+
 /// Everything Algorithm 1's learning phase needs to know.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

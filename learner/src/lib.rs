@@ -18,6 +18,7 @@
 pub mod backend;
 pub mod bellman;
 pub mod checkpoint;
+pub mod cli;
 pub mod config;
 pub mod error;
 pub mod live;

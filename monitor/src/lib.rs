@@ -9,6 +9,7 @@
 //! On the secure profile it logs in as the `monitor` role, whose access
 //! control lets it read exactly these and put nothing (broker-config/src/acl.rs).
 
+pub mod cli;
 pub mod frames;
 pub mod metrics;
 pub mod server;

@@ -1,6 +1,6 @@
-//! The command-line side of the simulator's tools, shared by `hri-sim` and
-//! `hri-actor run`: which environment to act in (`--env` and its settings),
-//! and recording one into a dataset folder. An edge of the library, so its
+//! The command-line side of the simulator's tools: `hri-sim`'s arguments,
+//! which environment to act in (`--env` and its settings, shared with
+//! `hri-actor run`), and recording one into a dataset folder. An edge of the library, so its
 //! errors are `anyhow`'s.
 
 use crate::env::playback::DatasetPlayback;
@@ -11,13 +11,110 @@ use crate::policy::{Policy, QnetPolicy, RandomPolicy};
 use crate::record::{record, summary_lines};
 use crate::ToyScene;
 use anyhow::{bail, Context, Result};
-use clap::{Args, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use hri_common::dataset::{DatasetReader, DatasetWriter};
 use hri_common::model::PAPER_FRAME_SIZE;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+/// `hri-sim`'s arguments (the launcher builds its `record` from them).
+#[derive(Debug, Clone, PartialEq, Parser, Serialize)]
+#[command(
+    name = "hri-sim",
+    version,
+    about = "The simulated public place: recordings, test sets, contact sheets, the oracle"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `hri-sim`'s subcommands.
+#[derive(Debug, Clone, PartialEq, Subcommand, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Command {
+    /// Run an environment with a policy and write every step to a dataset folder.
+    Record {
+        /// Dataset folder to create (must not hold a dataset yet).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of interaction steps (playback stops earlier when the recording ends).
+        #[arg(long, default_value_t = 600)]
+        steps: usize,
+        #[command(flatten)]
+        env: EnvArgs,
+        /// Act with this Qnet weights file (e.g. a checkpoint's qnet.safetensors)
+        /// instead of uniformly at random.
+        #[arg(long)]
+        qnet: Option<PathBuf>,
+        /// With --qnet: probability of a random action instead of the greedy one.
+        #[arg(long, default_value_t = 0.0)]
+        epsilon: f64,
+    },
+    /// Record the paper's test set (560 random-policy steps, evaluator labels)
+    /// for each scene, into OUT/<scene name>/.
+    TestSet {
+        #[arg(long)]
+        out: PathBuf,
+        /// Scenes (presets or TOML files); all three presets when left out.
+        #[arg(long = "scene")]
+        scenes: Vec<String>,
+        #[arg(long, default_value_t = 560)]
+        steps: usize,
+        #[arg(long, default_value_t = PAPER_FRAME_SIZE)]
+        frame_size: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Write a contact sheet (PNG) of one recorded state: its 8 gray and 8 depth
+    /// frames with the action, the events and the label under them.
+    ContactSheet {
+        /// The dataset folder.
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        episode: u32,
+        /// Step within the episode.
+        #[arg(long, default_value_t = 0)]
+        step: u32,
+        #[arg(long)]
+        out: PathBuf,
+        /// Show each frame at least this many pixels wide (nearest-neighbour upscale).
+        #[arg(long, default_value_t = 0)]
+        min_side: usize,
+    },
+    /// What a perfect predictor could know of a scene: fork the hidden world
+    /// of each random-policy state many times per action (nothing rendered)
+    /// and print the best possible accuracies, each reward's best policy and
+    /// the calibration targets (docs/simulator.md).
+    Oracle {
+        /// Scenes (presets or TOML files); all three presets when left out.
+        #[arg(long = "scene")]
+        scenes: Vec<String>,
+        /// Random-policy states per scene (the paper's test set: 560).
+        #[arg(long, default_value_t = 560)]
+        steps: usize,
+        /// Forks per state and action (an even number: half estimate, half score).
+        #[arg(long, default_value_t = 64)]
+        forks: usize,
+        /// Seeds the scene and the policy, as `test-set --seed` does; several
+        /// (`--seed 1 --seed 2`) pool their runs' states.
+        #[arg(long = "seed", default_values_t = [1u64])]
+        seeds: Vec<u64>,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Print a scene preset's TOML, to copy and edit for your own place.
+    Scene {
+        /// A preset name, or a TOML file to check.
+        name: String,
+    },
+}
+
 /// The kinds of environment (`--env`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum EnvKind {
     /// The simulated public place (--scene picks it).
     Sim,
@@ -32,7 +129,7 @@ pub enum EnvKind {
 
 /// Which environment to act in, and its settings: the flags of
 /// `hri-sim record` and `hri-actor run`, declared once.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, PartialEq, Args, Serialize)]
 pub struct EnvArgs {
     #[arg(long, value_enum, default_value = "sim")]
     pub env: EnvKind,

@@ -12,10 +12,10 @@
 //! folder fsyncs the helper does after each rename, which this cannot observe.
 
 use hri_actor::fleet::outbox::Outbox;
-use hri_broker::processes::Binaries;
 use hri_common::durable::{CrashPoint, CRASH_ENV, TMP_SUFFIX};
 use hri_common::fleet::digest::step_digest;
 use hri_common::fleet::StepChain;
+use hri_launcher::processes::Binaries;
 use hri_tests::outbox_test_step;
 use std::path::Path;
 use std::process::{Command, Output};

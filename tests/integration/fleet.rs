@@ -3,12 +3,12 @@
 //! from the workspace's binaries (`cargo build --workspace --bins`; `cargo
 //! test --workspace` builds them).
 
-use hri_broker::fleet::{
-    actor_summary, client, replay_stats, run_fleet, ActorEnv, ActorSpec, BesideSpec, Cmdlines, FleetOptions,
-    LearnerSpec,
-};
-use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
 use hri_common::fleet::ActorSummary;
+use hri_launcher::processes::{free_port, start, wait_for_port, Binaries, Proc};
+use hri_launcher::{
+    actor_summary, client, replay_stats, run_fleet, ActorEnv, ActorSpec, BesideSpec, Cmdlines, FleetOptions,
+};
+use hri_learner::cli::TrainLiveArgs;
 use hri_tests::foreign::ForeignSent;
 use hri_tests::{small_fleet, small_learner, TEST_FRAME_SIZE};
 use std::path::{Path, PathBuf};
@@ -24,7 +24,7 @@ fn the_fleet_trains_shares_weights_and_stores_every_step_once() {
     let options = FleetOptions {
         replay_fed_steps: 60,
         // As the main job runs it: with its monitor.
-        monitor: Some("127.0.0.1:0".into()),
+        monitor: Some("127.0.0.1:0".parse().unwrap()),
         ..small_fleet(dir.path(), configs(), &["cafeteria", "reception", "common-room"], false)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
@@ -161,12 +161,15 @@ impl Bench {
 
     /// A learner that trains until `episodes` are done, in `out`.
     fn learner(&self, name: &str, episodes: u64, resume: bool) -> Proc {
-        self.learner_with(name, episodes, resume, vec![])
+        self.learner_with(name, episodes, resume, |_| {})
     }
 
-    fn learner_with(&self, name: &str, episodes: u64, resume: bool, extra: Vec<String>) -> Proc {
-        let spec = LearnerSpec { resume, extra, ..small_learner(self.dir.path().join("learner"), episodes) };
-        start(&self.bins, "hri-learner", name, &self.cmd.learner(&spec), &self.logs()).unwrap()
+    /// [`Bench::learner`] with its flags changed by `change`.
+    fn learner_with(&self, name: &str, episodes: u64, resume: bool, change: impl FnOnce(&mut TrainLiveArgs)) -> Proc {
+        let mut args = small_learner(self.dir.path().join("learner"), episodes);
+        args.settings.resume = resume;
+        change(&mut args);
+        start(&self.bins, "hri-learner", name, &self.cmd.learner(&args), &self.logs()).unwrap()
     }
 
     /// Waits for an actor to finish and returns its summary.
@@ -381,9 +384,11 @@ fn the_continuous_learner_keeps_within_its_samples_per_insert_and_publishes_ever
     let mut actor = bench.actor("cafeteria", 0, 20.0);
     // 4 phases of 60 transitions, at most 1 transition replayed per stored step,
     // weights every 2 phases.
-    let extra =
-        ["--mode", "continuous", "--samples-per-insert", "1", "--publish-every", "2"].map(String::from).to_vec();
-    let mut learner = bench.learner_with("learner", 4, false, extra);
+    let mut learner = bench.learner_with("learner", 4, false, |a| {
+        a.mode = "continuous".into();
+        a.samples_per_insert = 1.0;
+        a.publish_every = 2;
+    });
     assert!(learner.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", learner.log_tail(20));
     std::thread::sleep(Duration::from_secs(2));
     actor.terminate(Duration::from_secs(60));
@@ -444,11 +449,14 @@ fn a_site_router_bridged_to_the_central_router_carries_the_steps_up() {
     let site_args = [s("--config"), config("site-router.json5"), s("--listen"), at(site), s("--connect"), at(central)];
     let _site = start(&bins, "hri-router", "site", &site_args, &logs).unwrap();
     assert!(wait_for_port(&format!("127.0.0.1:{site}"), Duration::from_secs(20)));
-    let central_cmd = Cmdlines::new(multi.clone(), at(central));
-    let mut replay_args = central_cmd.replay(&dir.path().join("replay"), TEST_FRAME_SIZE);
-    replay_args[1] = config("central-client.json5");
+    let central_cmd = Cmdlines {
+        client_config: Some(multi.join("central-client.json5")),
+        ..Cmdlines::new(multi.clone(), at(central))
+    };
+    let replay_args = central_cmd.replay(&dir.path().join("replay"), TEST_FRAME_SIZE);
     let _replay = start(&bins, "hri-replay", "replay", &replay_args, &logs).unwrap();
-    let site_cmd = Cmdlines::new(multi.clone(), at(site));
+    let site_cmd =
+        Cmdlines { client_config: Some(multi.join("site-actor.json5")), ..Cmdlines::new(multi.clone(), at(site)) };
     let spec = ActorSpec {
         site: "cafeteria".into(),
         robot: "r1".into(),
@@ -459,8 +467,7 @@ fn a_site_router_bridged_to_the_central_router_carries_the_steps_up() {
         outbox: dir.path().join("outbox"),
         seed: 1,
     };
-    let mut actor_args = site_cmd.actor(&spec);
-    actor_args[2] = config("site-actor.json5");
+    let actor_args = site_cmd.actor(&spec);
     let mut actor = start(&bins, "hri-actor", "actor", &actor_args, &logs).unwrap();
     let status = actor.wait_timeout(Duration::from_secs(180)).unwrap();
     assert!(status.success(), "{}", actor.log_tail(20));

@@ -4,7 +4,7 @@
 //! checkout. Nothing there but the binaries: the Zenoh configs and the
 //! learner's settings come from inside them.
 
-use hri_broker::processes::{free_port, Binaries};
+use hri_launcher::processes::{free_port, Binaries};
 use std::process::Command;
 
 const BINARIES: [&str; 7] =

@@ -8,5 +8,6 @@ mod monitor;
 mod netns;
 mod resume;
 mod robot;
+mod router;
 mod secure;
 mod versions;

@@ -6,11 +6,11 @@
 //! robot turning down, no frame without `--frames`. Then `/metrics`, parsed
 //! by a Prometheus text-format parser, holds the fleet's own counts.
 
-use hri_broker::fleet::{
+use hri_launcher::processes::{free_port, start, wait_for_port, Binaries, Proc};
+use hri_launcher::{
     actor_summary, client, replay_stats, start_monitor, start_monitor_named, ActorEnv, ActorSpec, Cmdlines,
 };
-use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
-use hri_tests::web::{get, Browser};
+use hri_tests::web::{get, Browser, LAPTOP_WINDOW};
 use hri_tests::{small_learner, TEST_FRAME_SIZE};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -65,7 +65,7 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     assert!(wait_for_port(&format!("127.0.0.1:{port}"), Duration::from_secs(20)));
     let _replay =
         start(&bins, "hri-replay", "replay", &cmd.replay(&dir.path().join("replay"), TEST_FRAME_SIZE), &logs).unwrap();
-    let (_monitor, url) = start_monitor(&bins, &cmd, "127.0.0.1:0", &logs).unwrap();
+    let (_monitor, url) = start_monitor(&bins, &cmd, "127.0.0.1:0".parse().unwrap(), &logs).unwrap();
     println!("the monitor serves {url}");
     let mut actors: BTreeMap<&str, Proc> = SITES
         .iter()
@@ -108,7 +108,15 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
         assert!(rows(&newer)[&robot(s)].1 > before[&robot(s)].1, "{s}: the version on the page did not change");
     }
     let charts = browser.eval("return document.getElementById('learner-summary').innerText");
-    assert!(charts.as_str().unwrap_or("").contains("newest weights v2"), "{charts}");
+    let summary = charts.as_str().unwrap_or("");
+    assert!(summary.contains("newest weights v2") && summary.contains("the majority guess 0."), "{charts}");
+    // The accuracy chart draws the majority guess beside Pnet's (dashed).
+    let dashed = browser.eval("return document.querySelectorAll('#chart-accuracy polyline[stroke-dasharray]').length");
+    assert_eq!(dashed, 1, "the accuracy chart has no majority-guess line");
+    // Everything fits a laptop's window: nothing runs past its width.
+    let widths = browser.eval("return [document.documentElement.scrollWidth, window.innerWidth]");
+    let (page, window) = (widths[0].as_u64().unwrap(), widths[1].as_u64().unwrap());
+    assert!(page <= window, "the page is {page} px wide in a {window} px window ({LAPTOP_WINDOW:?})");
     // Each robot's share bars name the actions and the events, as a person
     // pointing at them reads (the tooltips).
     let tips =
@@ -129,7 +137,7 @@ fn the_page_shows_every_robot_its_new_weights_and_a_stopped_robot_down_and_metri
     let frame = get(&format!("{url}frames/cafeteria/pepper-1")).unwrap();
     assert_eq!(frame.status, 404, "{}", frame.text());
     // With --frames (a second monitor of the same fleet), they are there.
-    let args = cmd.monitor("127.0.0.1:0", true);
+    let args = cmd.monitor("127.0.0.1:0".parse().unwrap(), true);
     let (_framed, framed_url) = start_monitor_named(&bins, &cmd, "monitor-frames", &args, &logs).unwrap();
     browser.open(&framed_url);
     let script = "return [...document.querySelectorAll('#frames img')].map(i => i.alt)";

@@ -12,9 +12,9 @@
 //! the suite allows. A missing `ip` or `nft` is something to install, and
 //! fails (`scripts/test-all.sh` installs both where it runs as root).
 
-use hri_broker::fleet::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
-use hri_broker::processes::{free_port, start, start_wrapped, wait_for_port, Binaries};
 use hri_common::fleet::{RobotCounts, UPLINK_WINDOW};
+use hri_launcher::processes::{free_port, start, start_wrapped, wait_for_port, Binaries};
+use hri_launcher::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
 use hri_tests::TEST_FRAME_SIZE;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -5,8 +5,9 @@
 //! whose steps go through a real router to the replay service and train
 //! the learner, whose weights come back to the actor.
 
-use hri_broker::fleet::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
-use hri_broker::processes::{free_port, start, wait_for_port, Binaries, Proc};
+use hri_actor::cli::DetectorKind;
+use hri_launcher::processes::{free_port, start, wait_for_port, Binaries, Proc};
+use hri_launcher::{actor_summary, client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
 use hri_tests::{small_learner, write_toy_dataset, TEST_FRAME_SIZE};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -244,8 +245,10 @@ fn the_actors_own_detector_finds_eye_contact_and_smile_where_the_photographs_sho
     wait_for_text(&mut robot, &robot_out, "HRI-ROBOT-UP", Duration::from_secs(60));
     const STEPS: usize = 12;
     let spec = robot_actor(d, STEPS, 100, 30.0);
-    let mut args = cmd.actor(&spec);
-    args.extend(["--detector".into(), "opencv".into(), "--detector-python".into(), python.display().to_string()]);
+    let args = cmd.actor_with(&spec, |run| {
+        run.robot_io.detector = DetectorKind::Opencv;
+        run.robot_io.detector_python = python.clone();
+    });
     let mut actor = start(bins, "hri-actor", "actor", &args, logs).unwrap();
     let status = actor.wait_timeout(Duration::from_secs(180)).unwrap();
     assert!(status.success(), "actor: {}", actor.log_tail(30));

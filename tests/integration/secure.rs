@@ -6,15 +6,15 @@
 //! without access control: signed weights and the replay's content chain.
 
 use hri_actor::robot::protocol::{Command, CommandKind, FrameBundle, PROTOCOL_VERSION};
-use hri_broker::fleet::{
-    actor_summary, make_secrets, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, LearnerSpec,
-    SigningKeys,
-};
-use hri_broker::processes::{free_port, wait_for_port, Binaries, Proc};
 use hri_broker::session::{CREDENTIALS_ENV, SECRETS_ENV};
 use hri_broker::{load_config_with, Endpoints};
 use hri_common::fleet::keys::{sample_key, ALL_STATUS, ALL_STEPS, LEARNER_EPISODE, QNET, QNET_LATEST};
 use hri_common::fleet::{RobotId, StepMessage, WeightsMessage, WeightsSigner};
+use hri_launcher::processes::{free_port, wait_for_port, Binaries, Proc};
+use hri_launcher::{
+    actor_summary, make_secrets, replay_stats, run_fleet, ActorEnv, ActorSpec, Cmdlines, FleetOptions, SigningKeys,
+};
+use hri_learner::cli::TrainLiveArgs;
 use hri_tests::{small_fleet, small_learner, TEST_FRAME_SIZE};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -646,7 +646,7 @@ fn the_main_jobs_settings_complete_on_the_secure_profile() {
         episodes: 3,
         replays: 3,
         // The main job's monitor too, logged in as its role.
-        monitor: Some("127.0.0.1:0".into()),
+        monitor: Some("127.0.0.1:0".parse().unwrap()),
         ..small_fleet(dir.path(), secure_configs(), &["cafeteria", "reception"], true)
     };
     let report = run_fleet(&Binaries::for_tests(), &options).unwrap();
@@ -710,7 +710,7 @@ impl OpenFleet {
     }
 
     fn session(&self) -> zenoh::Session {
-        hri_broker::fleet::client(&local_configs(), &self.cmd.endpoint).unwrap()
+        hri_launcher::client(&local_configs(), &self.cmd.endpoint).unwrap()
     }
 }
 
@@ -763,7 +763,8 @@ fn forged_weights_reach_no_robot_even_behind_a_router_without_access_control() {
     std::thread::sleep(Duration::from_secs(2));
 
     // The learner goes on: version 2 must reach every robot.
-    let spec = LearnerSpec { episodes: 2, resume: true, ..spec };
+    let mut spec = TrainLiveArgs { episodes: 2, ..spec };
+    spec.settings.resume = true;
     let mut second =
         fleet.cmd.start(&fleet.bins, "hri-learner", "learner-2", &fleet.cmd.learner(&spec), None, &logs).unwrap();
     assert!(second.wait_timeout(Duration::from_secs(300)).unwrap().success(), "{}", second.log_tail(20));

@@ -99,11 +99,11 @@ pub fn small_fleet(
     configs: std::path::PathBuf,
     sites: &[&str],
     secure: bool,
-) -> hri_broker::fleet::FleetOptions {
-    hri_broker::fleet::FleetOptions {
+) -> hri_launcher::FleetOptions {
+    hri_launcher::FleetOptions {
         out: out.to_path_buf(),
         configs,
-        port: hri_broker::processes::free_port(),
+        port: hri_launcher::processes::free_port(),
         frame_size: TEST_FRAME_SIZE,
         episodes: 2,
         episode_steps: 100,
@@ -123,46 +123,11 @@ pub fn small_fleet(
 
 /// The small learner the multi-process tests run: `episodes` learning
 /// phases, each after 60 new steps, one minibuffer of 60, 100x100 frames.
-pub fn small_learner(out: std::path::PathBuf, episodes: u64) -> hri_broker::fleet::LearnerSpec {
-    hri_broker::fleet::LearnerSpec {
-        out,
-        episodes,
-        episode_steps: 60,
-        frame_size: TEST_FRAME_SIZE,
-        minibuffer: 60,
-        replays: 1,
-        config: None,
-        resume: false,
-        extra: vec![],
-    }
-}
-
-/// A step message of random-policy shape with blank frames (one gray byte
-/// set from `seq`, so consecutive steps differ), for the test tools.
-pub fn blank_step_message(
-    robot: &hri_common::fleet::RobotId,
-    outbox: u64,
-    seq: u64,
-    frame_size: usize,
-) -> hri_common::fleet::StepMessage {
-    let mut state = State::blank(frame_size);
-    let n = state.gray.len();
-    state.gray[(seq as usize) % n] = 1;
-    hri_common::fleet::StepMessage {
-        robot: robot.clone(),
-        outbox,
-        seq,
-        episode: 0,
-        step: seq as u32,
-        state: hri_common::fleet::Frames::from_state(&state),
-        action: 0,
-        greedy: false,
-        epsilon: 1.0,
-        policy_version: 0,
-        events: [false; 3],
-        terminal: false,
-        timestamp_ms: 0,
-    }
+pub fn small_learner(out: std::path::PathBuf, episodes: u64) -> hri_learner::cli::TrainLiveArgs {
+    let mut args = hri_launcher::learner_args(out, episodes, 60, TEST_FRAME_SIZE);
+    args.settings.minibuffer = Some(60);
+    args.settings.replays = Some(1);
+    args
 }
 
 /// What a test needs from outside cargo, found or failed with what to install.

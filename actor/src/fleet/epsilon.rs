@@ -2,7 +2,8 @@
 //! 0.1 over 28,000 interaction steps, counted per robot or over the fleet.
 
 /// Whose steps the schedule counts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum EpsilonScope {
     /// This robot's own steps.
     Robot,

@@ -90,7 +90,7 @@ impl OpenCvDetector {
 
     fn ask(&mut self, gray: &[u8], width: usize, height: usize) -> Result<DriverEvents, DetectError> {
         let frames = gray.len() / (width * height);
-        let header = format!("{{\"frames\": {frames}, \"width\": {width}, \"height\": {height}}}\n");
+        let header = format!("{}\n", serde_json::json!({"frames": frames, "width": width, "height": height}));
         let io = |e: std::io::Error| DetectError::Failed(format!("the detector process: {e}"));
         self.stdin.write_all(header.as_bytes()).map_err(io)?;
         self.stdin.write_all(gray).map_err(io)?;

@@ -135,7 +135,7 @@ impl EvaluationRecords {
 }
 
 fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    hri_common::fleet::digest::to_hex(bytes)
 }
 
 /// Where the digest of `file` is kept.

@@ -8,6 +8,7 @@
 //! - [`service`]: the Zenoh side;
 //! - [`export`]: the log as a dataset folder (`hri-replay export`).
 
+pub mod cli;
 pub mod export;
 pub mod heads;
 pub mod log;

@@ -53,16 +53,12 @@ impl StepChain {
 
 /// Lowercase hex of bytes.
 pub fn to_hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    hex::encode(bytes)
 }
 
-/// Bytes from hex (either case); None when it is not hex.
+/// Bytes from hex (either case, spaces around it ignored); None when it is not hex.
 pub fn from_hex(s: &str) -> Option<Vec<u8>> {
-    let s = s.trim();
-    if s.len() % 2 != 0 || !s.is_ascii() {
-        return None;
-    }
-    (0..s.len()).step_by(2).map(|i| u8::from_str_radix(&s[i..i + 2], 16).ok()).collect()
+    hex::decode(s.trim()).ok()
 }
 
 #[cfg(test)]

@@ -133,6 +133,30 @@ impl StepMessage {
         }
     }
 
+    /// A step of random-policy shape with blank frames (one gray byte set
+    /// from `seq`, so consecutive steps differ): what the transport's test
+    /// tools and benchmarks send, where only the bytes' path matters.
+    pub fn blank(robot: &RobotId, outbox: u64, seq: u64, frame_size: usize) -> StepMessage {
+        let mut state = State::blank(frame_size);
+        let n = state.gray.len();
+        state.gray[(seq as usize) % n] = 1;
+        StepMessage {
+            robot: robot.clone(),
+            outbox,
+            seq,
+            episode: 0,
+            step: seq as u32,
+            state: Frames::from_state(&state),
+            action: 0,
+            greedy: false,
+            epsilon: 1.0,
+            policy_version: 0,
+            events: [false; 3],
+            terminal: false,
+            timestamp_ms: 0,
+        }
+    }
+
     /// The step as the learner sees it (no label: the nets never see one),
     /// taking the frames without a copy.
     pub fn into_step(self) -> Step {

@@ -80,7 +80,9 @@ function lineChart(svg, series) {
   add("text", { x: W - R, y: H - 6, "text-anchor": "end", "font-size": 10 }, `v${x1} (weights version)`);
   series.forEach((s, i) => {
     const pts = s.points.filter(p => Number.isFinite(p[1]));
-    add("polyline", { fill: "none", stroke: COLOURS[i], "stroke-width": 2, points: pts.map(p => `${x(p[0])},${y(p[1])}`).join(" ") });
+    const line = { fill: "none", stroke: COLOURS[i], "stroke-width": 2, points: pts.map(p => `${x(p[0])},${y(p[1])}`).join(" ") };
+    if (s.dashed) line["stroke-dasharray"] = "5 3";
+    add("polyline", line);
     pts.forEach(p => add("circle", { cx: x(p[0]), cy: y(p[1]), r: 2.5, fill: COLOURS[i] }));
   });
 }
@@ -92,12 +94,17 @@ function drawLearner(learner) {
   s.textContent = learner.up ? "up" : learner.finished ? "finished" : "down";
   const eps = learner.episodes;
   const last = eps[eps.length - 1];
+  const three = x => (x === null || x === undefined) ? "-" : x.toFixed(3);
   document.getElementById("learner-summary").textContent = last
     ? `${learner.episodes_seen} learning phases seen; newest weights v${last.version} after ${last.transitions} transitions` +
-      ` (${last.seconds.toFixed(1)} s, ${last.replay_steps} steps in the replay service)`
+      ` (${last.seconds.toFixed(1)} s, ${last.replay_steps} steps in the replay service); Pnet accuracy` +
+      ` ${three(last.pnet_accuracy)}, the majority guess ${three(last.pnet_majority)} on the same transitions`
     : "no learning phase reported yet";
   const of = f => eps.map(e => [e.version, f(e)]);
-  lineChart(document.getElementById("chart-accuracy"), [{ points: of(e => e.pnet_accuracy ?? NaN) }]);
+  // The majority guess (always the most common event triple) beside it: an
+  // accuracy at that line has learned nothing the label counts don't give.
+  lineChart(document.getElementById("chart-accuracy"),
+    [{ points: of(e => e.pnet_accuracy ?? NaN) }, { points: of(e => e.pnet_majority ?? NaN), dashed: true }]);
   lineChart(document.getElementById("chart-loss"), [{ points: of(e => e.pnet_loss ?? NaN) }]);
   lineChart(document.getElementById("chart-reward"), [{ points: of(e => e.mean_reward) }]);
   lineChart(document.getElementById("chart-td"), [0, 1].map(i => ({ points: of(e => e.mean_abs_td_error[i]) })));

@@ -280,11 +280,9 @@ impl Renderer {
     }
 }
 
-/// A standard normal draw (Box-Muller).
+/// A standard normal draw.
 fn normal(rng: &mut ChaCha8Rng) -> f32 {
-    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-    let u2: f32 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+    rng.sample(rand_distr::StandardNormal)
 }
 
 /// One frame being drawn: shapes are written where they are nearer than what

@@ -17,7 +17,6 @@ use hri_common::fleet::{
 };
 use hri_common::model::weights::{decode_tensors, encode_tensors, encode_weights};
 use hri_common::model::{NetKind, NetParams, TrunkDims, WeightsMeta};
-use hri_tests::blank_step_message;
 use hri_tests::foreign::ForeignSent;
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
@@ -52,7 +51,7 @@ struct Cli {
 const FOREIGN_VERSION: u64 = 500;
 
 fn step(robot: &RobotId, outbox: u64, seq: u64, frame_size: usize) -> StepMessage {
-    blank_step_message(robot, outbox, seq, frame_size)
+    hri_common::fleet::StepMessage::blank(robot, outbox, seq, frame_size)
 }
 
 /// A header of our own with a body of nothing: over the size limit.

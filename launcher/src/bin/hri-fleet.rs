@@ -1,15 +1,18 @@
 //! `hri-fleet`: the main job. A whole fleet on this machine as separate
 //! processes (router, replay service, learner, three simulated robots at
 //! three sites and one replay-fed robot, and a monitor serving the fleet's
-//! live page), a few episodes of training, and a report. Needs the workspace's binaries beside it (`cargo build --workspace
-//! --bins`, or `cargo install` of the crates); the configs are embedded, so it
-//! runs from any folder.
+//! live page), a few episodes of training, and a report. Needs the
+//! workspace's binaries beside it (`cargo build --workspace --bins`, or
+//! `cargo install` of the crates); the configs are embedded, so it runs from
+//! any folder.
 
 use anyhow::{bail, Result};
 use clap::Parser;
-use hri_broker::fleet::{run_fleet, FleetOptions};
-use hri_broker::processes::Binaries;
 use hri_broker::profiles;
+use hri_launcher::main_job::main_job_sites;
+use hri_launcher::processes::Binaries;
+use hri_launcher::{run_fleet, FleetOptions};
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -62,7 +65,7 @@ struct Cli {
     timeout_min: u64,
     /// Where the monitor serves the fleet's live page and /metrics while it runs.
     #[arg(long, default_value = "127.0.0.1:9180")]
-    monitor: String,
+    monitor: SocketAddr,
     /// Run without the monitor.
     #[arg(long)]
     no_monitor: bool,
@@ -93,7 +96,7 @@ fn main() -> Result<()> {
         None => {
             let file = cli.out.join("configs").join("toy-fast.toml");
             std::fs::create_dir_all(cli.out.join("configs"))?;
-            std::fs::write(&file, profiles::TOY_FAST_LEARNER)?;
+            std::fs::write(&file, hri_learner::config::TOY_FAST)?;
             file
         }
     };
@@ -108,10 +111,7 @@ fn main() -> Result<()> {
         replays: cli.replays,
         learner_config: Some(learner_config),
         steps_per_second: cli.steps_per_second,
-        sites: [("cafeteria", "cafeteria"), ("reception", "reception"), ("common-room", "common-room")]
-            .iter()
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .collect(),
+        sites: main_job_sites(),
         replay_fed_steps: cli.replay_fed_steps,
         linger: Duration::from_secs(cli.linger_s),
         timeout: Duration::from_secs(cli.timeout_min * 60),

@@ -27,15 +27,17 @@ use clap::{Parser, Subcommand};
 use hri_actor::fleet::outbox::Outbox;
 use hri_actor::fleet::uplink::run_uplink;
 use hri_broker::acl::{actor_user, LEARNER_USER, REPLAY_USER};
-use hri_broker::fleet::{client, make_secrets, monitor_client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
-use hri_broker::processes::{free_port, wait_for_port, Binaries, Proc};
 use hri_broker::{load_config, Endpoints};
 use hri_common::fleet::keys::{ALL_STEPS, QNET};
 use hri_common::fleet::{RobotId, WeightsMessage, WeightsSigner};
 use hri_common::model::weights::encode_weights;
 use hri_common::model::{NetKind, NetParams, TrunkDims, WeightsMeta, PAPER_FRAME_SIZE};
-use hri_tests::blank_step_message;
+use hri_launcher::argv::{argv, defaults};
+use hri_launcher::main_job::main_job_robots;
+use hri_launcher::processes::{free_port, wait_for_port, Binaries, Proc};
+use hri_launcher::{client, make_secrets, monitor_client, replay_stats, ActorEnv, ActorSpec, Cmdlines};
 use rand::{Rng, SeedableRng};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -43,7 +45,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
-#[derive(Parser)]
+#[derive(Debug, Clone, PartialEq, Parser, Serialize)]
 #[command(name = "hri-fleet-bench", about = "The fleet's transport benchmarks: ingest and weight broadcast")]
 struct Cli {
     #[command(subcommand)]
@@ -73,7 +75,8 @@ struct Cli {
     profile: Option<String>,
 }
 
-#[derive(Subcommand)]
+#[derive(Debug, Clone, PartialEq, Subcommand, Serialize)]
+#[serde(rename_all = "kebab-case")]
 enum Role {
     /// (internal) One publisher: waits for the go file, then sends its steps.
     Publish {
@@ -108,15 +111,12 @@ enum Role {
     },
 }
 
-const ROBOTS: [(&str, &str); 4] =
-    [("cafeteria", "pepper-1"), ("reception", "pepper-1"), ("common-room", "pepper-1"), ("lab", "replay-1")];
-
 fn now_us() -> u64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_micros() as u64)
 }
 
 fn step_bytes(robot: &RobotId, outbox: u64, seq: u64, frame_size: usize) -> Vec<u8> {
-    blank_step_message(robot, outbox, seq, frame_size).to_bytes()
+    hri_common::fleet::StepMessage::blank(robot, outbox, seq, frame_size).to_bytes()
 }
 
 /// Waits for `path` to exist (polled every 0.5 ms: the go signal).
@@ -239,7 +239,7 @@ impl Fleet {
         let (configs, scheme) = if secure { (root.join("secure"), "tls") } else { (root.join("local"), "tcp") };
         let mut cmd = Cmdlines::new(configs.clone(), format!("{scheme}/127.0.0.1:{port}"));
         if secure {
-            let robots: Vec<RobotId> = ROBOTS.iter().map(|(s, r)| RobotId::new(s, r)).collect::<Result<_, _>>()?;
+            let robots = main_job_robots();
             make_secrets(&configs, &dir.join("secrets"), &robots)?;
             cmd.secrets = Some(dir.join("secrets"));
         }
@@ -260,15 +260,16 @@ impl Fleet {
             None => client(&self.cmd.configs, &self.cmd.endpoint)?,
         })
     }
-
-    fn config(&self, file: &str) -> String {
-        self.cmd.configs.join(file).display().to_string()
-    }
 }
 
 fn robot(i: usize) -> RobotId {
-    let (s, r) = ROBOTS[i % ROBOTS.len()];
-    RobotId::new(s, r).expect("a valid id")
+    let robots = main_job_robots();
+    robots[i % robots.len()].clone()
+}
+
+/// This binary's command line for one of its internal roles.
+fn role_args(role: Role) -> Result<Vec<String>> {
+    Ok(argv(&Cli { role: Some(role), ..defaults() })?)
 }
 
 fn stdout_line(p: &Proc, marker: &str) -> Result<u64> {
@@ -287,90 +288,36 @@ fn ingest(f: &Fleet, mode: &str, publishers: usize, steps: u64, frame_size: usiz
     let per = steps / publishers as u64;
     let go = run.join("go");
     std::fs::create_dir_all(&run)?;
-    let mut waiters: Vec<Proc> = Vec::new();
-    let mut replay = None;
-    if mode == "uplink" {
-        let args = f.cmd.replay(&run.join("replay"), frame_size);
-        replay = Some(f.cmd.start(
-            &f.bins,
-            "hri-replay",
-            &format!("replay-{publishers}"),
-            &args,
-            Some(REPLAY_USER),
-            &f.logs(),
-        )?);
-        // The replay service is up once it answers stats.
-        let monitor = f.monitor()?;
-        let started = Instant::now();
-        while replay_stats(&monitor, "main").is_none() {
-            if started.elapsed() > Duration::from_secs(30) {
-                bail!("the replay service does not answer");
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    } else {
-        let ready = run.join("counter-ready");
-        let args: Vec<String> = vec![
-            "count".into(),
-            "--zenoh".into(),
-            f.config("replay.json5"),
-            "--connect".into(),
-            f.cmd.endpoint.clone(),
-            "--expect".into(),
-            (per * publishers as u64).to_string(),
-            "--ready".into(),
-            ready.display().to_string(),
-        ];
-        waiters.push(f.cmd.start(
-            &f.bins,
-            "hri-fleet-bench",
-            &format!("count-{publishers}"),
-            &args,
-            Some(REPLAY_USER),
-            &f.logs(),
-        )?);
-        wait_for_file(&ready, Duration::from_secs(60)).with_context(|| waiters[0].log_tail(10))?;
-    }
+    let mut receiver = match mode {
+        "uplink" => start_replay(f, &run, publishers, frame_size)?,
+        _ => start_counter(f, &run, publishers, per * publishers as u64)?,
+    };
     let mut pubs = Vec::new();
     for i in 0..publishers {
         let r = robot(i);
-        let args: Vec<String> = vec![
-            "publish".into(),
-            "--zenoh".into(),
-            f.config("actor.json5"),
-            "--connect".into(),
-            f.cmd.endpoint.clone(),
-            "--robot".into(),
-            format!("{}/{}", r.site, r.robot),
-            "--mode".into(),
-            mode.into(),
-            "--steps".into(),
-            per.to_string(),
-            "--frame-size".into(),
-            frame_size.to_string(),
-            "--dir".into(),
-            run.join(format!("pub-{i}")).display().to_string(),
-            "--go".into(),
-            go.display().to_string(),
-        ];
+        let role = Role::Publish {
+            zenoh: f.cmd.configs.join("actor.json5"),
+            connect: f.cmd.endpoint.clone(),
+            robot: format!("{}/{}", r.site, r.robot),
+            mode: mode.into(),
+            steps: per,
+            frame_size,
+            dir: run.join(format!("pub-{i}")),
+            go: go.clone(),
+        };
+        let name = format!("{mode}-{publishers}-pub-{i}");
         pubs.push(f.cmd.start(
             &f.bins,
             "hri-fleet-bench",
-            &format!("{mode}-{publishers}-pub-{i}"),
-            &args,
+            &name,
+            &role_args(role)?,
             Some(&actor_user(&r)),
             &f.logs(),
         )?);
     }
-    for i in 0..publishers {
-        let ready = run.join(format!("pub-{i}")).join("ready");
-        let started = Instant::now();
-        while !ready.exists() {
-            if started.elapsed() > Duration::from_secs(300) {
-                bail!("publisher {i} never got ready: {}", pubs[i].log_tail(10));
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+    for (i, p) in pubs.iter().enumerate() {
+        wait_for_file(&run.join(format!("pub-{i}")).join("ready"), Duration::from_secs(300))
+            .with_context(|| format!("publisher {i} never got ready: {}", p.log_tail(10)))?;
     }
     let go_at = now_us();
     std::fs::write(&go, b"")?;
@@ -382,21 +329,51 @@ fn ingest(f: &Fleet, mode: &str, publishers: usize, steps: u64, frame_size: usiz
         done = done.max(stdout_line(p, "BENCH-DONE ")?);
     }
     if mode == "raw" {
-        let counter = &mut waiters[0];
-        if !counter.wait_timeout(Duration::from_secs(600))?.success() {
-            bail!("the counter failed: {}", counter.log_tail(10));
+        if !receiver.wait_timeout(Duration::from_secs(600))?.success() {
+            bail!("the counter failed: {}", receiver.log_tail(10));
         }
-        done = stdout_line(counter, "BENCH-COUNTED ")?;
+        done = stdout_line(&receiver, "BENCH-COUNTED ")?;
     } else {
         let stats = replay_stats(&f.monitor()?, "main").context("no stats")?;
         if stats.total_stored() != per * publishers as u64 {
             bail!("the replay service stored {} of {}", stats.total_stored(), per * publishers as u64);
         }
     }
-    drop(replay);
+    drop(receiver);
     // Each run writes its steps twice (outbox and log): keep the disk.
     let _ = std::fs::remove_dir_all(&run);
     Ok((done.saturating_sub(go_at)) as f64 / 1e6)
+}
+
+/// The uplink runs' receiver: a replay service, up once it answers stats.
+fn start_replay(f: &Fleet, run: &Path, publishers: usize, frame_size: usize) -> Result<Proc> {
+    let args = f.cmd.replay(&run.join("replay"), frame_size);
+    let name = format!("replay-{publishers}");
+    let replay = f.cmd.start(&f.bins, "hri-replay", &name, &args, Some(REPLAY_USER), &f.logs())?;
+    let monitor = f.monitor()?;
+    let started = Instant::now();
+    while replay_stats(&monitor, "main").is_none() {
+        if started.elapsed() > Duration::from_secs(30) {
+            bail!("the replay service does not answer");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    Ok(replay)
+}
+
+/// The raw runs' receiver: a bare subscriber counting to `expect`, up once it says it is ready.
+fn start_counter(f: &Fleet, run: &Path, publishers: usize, expect: u64) -> Result<Proc> {
+    let ready = run.join("counter-ready");
+    let role = Role::Count {
+        zenoh: f.cmd.configs.join("replay.json5"),
+        connect: f.cmd.endpoint.clone(),
+        expect,
+        ready: ready.clone(),
+    };
+    let name = format!("count-{publishers}");
+    let counter = f.cmd.start(&f.bins, "hri-fleet-bench", &name, &role_args(role)?, Some(REPLAY_USER), &f.logs())?;
+    wait_for_file(&ready, Duration::from_secs(60)).with_context(|| counter.log_tail(10))?;
+    Ok(counter)
 }
 
 /// Unix µs of a tracing line's timestamp (`2026-12-16T13:08:46.898273Z ...`).
@@ -424,48 +401,12 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 /// The broadcast run: (checked, swapped) latencies in ms, from the put.
 fn broadcast(f: &Fleet, cli: &Cli) -> Result<(Vec<f64>, Vec<f64>, usize)> {
-    let keys = hri_broker::fleet::SigningKeys::generate(&f.dir.join("keys"))?;
+    let keys = hri_launcher::SigningKeys::generate(&f.dir.join("keys"))?;
     let mut cmd = f.cmd.clone();
     cmd.signing = Some(keys.clone());
-    let _replay = cmd.start(
-        &f.bins,
-        "hri-replay",
-        "replay-broadcast",
-        &cmd.replay(&f.dir.join("replay-broadcast"), cli.frame_size),
-        Some(REPLAY_USER),
-        &f.logs(),
-    )?;
-    let mut actors = Vec::new();
-    for i in 0..cli.actors.min(ROBOTS.len()) {
-        let r = robot(i);
-        let spec = ActorSpec {
-            site: r.site.clone(),
-            robot: r.robot.clone(),
-            env: ActorEnv::Sim { scene: "reception".into() },
-            frame_size: cli.frame_size,
-            steps: 0,
-            steps_per_second: cli.actor_steps_per_second,
-            outbox: f.dir.join(format!("broadcast-outbox-{i}")),
-            seed: i as u64,
-        };
-        actors.push(cmd.start(
-            &f.bins,
-            "hri-actor",
-            &format!("broadcast-actor-{i}"),
-            &cmd.actor(&spec),
-            Some(&actor_user(&r)),
-            &f.logs(),
-        )?);
-    }
-    // Every actor is up once its steps reach the replay service.
-    let monitor = f.monitor()?;
-    let started = Instant::now();
-    while replay_stats(&monitor, "main").is_none_or(|s| s.robots.len() < actors.len()) {
-        if started.elapsed() > Duration::from_secs(120) {
-            bail!("the actors did not all start");
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    }
+    let replay_args = cmd.replay(&f.dir.join("replay-broadcast"), cli.frame_size);
+    let _replay = cmd.start(&f.bins, "hri-replay", "replay-broadcast", &replay_args, Some(REPLAY_USER), &f.logs())?;
+    let mut actors = start_broadcast_actors(f, &cmd, cli)?;
     let session = match &f.cmd.secrets {
         Some(s) => {
             let config = hri_broker::load_config_with(
@@ -478,7 +419,52 @@ fn broadcast(f: &Fleet, cli: &Cli) -> Result<(Vec<f64>, Vec<f64>, usize)> {
         }
         None => open_session(&f.cmd.configs.join("learner.json5"), &f.cmd.endpoint)?,
     };
-    let signer = WeightsSigner::load(&keys.private)?;
+    let (put_at, bytes_per_message) = put_versions(&session, &WeightsSigner::load(&keys.private)?, cli)?;
+    let (mut checked, mut swapped) = (Vec::new(), Vec::new());
+    for a in actors.iter_mut() {
+        a.terminate(Duration::from_secs(60));
+        let log = std::fs::read_to_string(&a.stderr).unwrap_or_default();
+        let (c, s) = latencies(&log, &put_at);
+        checked.extend(c);
+        swapped.extend(s);
+    }
+    checked.sort_by(f64::total_cmp);
+    swapped.sort_by(f64::total_cmp);
+    Ok((checked, swapped, bytes_per_message))
+}
+
+/// The broadcast's actors, once each one's steps reach the replay service.
+fn start_broadcast_actors(f: &Fleet, cmd: &Cmdlines, cli: &Cli) -> Result<Vec<Proc>> {
+    let mut actors = Vec::new();
+    for i in 0..cli.actors.min(main_job_robots().len()) {
+        let r = robot(i);
+        let spec = ActorSpec {
+            site: r.site.clone(),
+            robot: r.robot.clone(),
+            env: ActorEnv::Sim { scene: "reception".into() },
+            frame_size: cli.frame_size,
+            steps: 0,
+            steps_per_second: cli.actor_steps_per_second,
+            outbox: f.dir.join(format!("broadcast-outbox-{i}")),
+            seed: i as u64,
+        };
+        let name = format!("broadcast-actor-{i}");
+        actors.push(cmd.start(&f.bins, "hri-actor", &name, &cmd.actor(&spec), Some(&actor_user(&r)), &f.logs())?);
+    }
+    let monitor = f.monitor()?;
+    let started = Instant::now();
+    while replay_stats(&monitor, "main").is_none_or(|s| s.robots.len() < actors.len()) {
+        if started.elapsed() > Duration::from_secs(120) {
+            bail!("the actors did not all start");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    Ok(actors)
+}
+
+/// Puts `cli.versions` signed Qnet weights on the learner's key, 3 to 4 s
+/// apart; when each was put (unix µs), and one message's size.
+fn put_versions(session: &zenoh::Session, signer: &WeightsSigner, cli: &Cli) -> Result<(Vec<u64>, usize)> {
     let mut jitter = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let mut put_at = Vec::new();
     let mut bytes_per_message = 0;
@@ -506,30 +492,29 @@ fn broadcast(f: &Fleet, cli: &Cli) -> Result<(Vec<f64>, Vec<f64>, usize)> {
         // at the same phase of the actors' step clock.
         std::thread::sleep(Duration::from_millis(3000 + jitter.random_range(0..1000)));
     }
+    Ok((put_at, bytes_per_message))
+}
+
+/// From an actor's log: ms from each version's put to its "new weights"
+/// line (checked) and to its "acting with new weights" line (swapped).
+fn latencies(log: &str, put_at: &[u64]) -> (Vec<f64>, Vec<f64>) {
     let (mut checked, mut swapped) = (Vec::new(), Vec::new());
-    for a in actors.iter_mut() {
-        a.terminate(Duration::from_secs(60));
-        let log = std::fs::read_to_string(&a.stderr).unwrap_or_default();
-        for line in log.lines() {
-            let version =
-                line.split_whitespace().find_map(|w| w.strip_prefix("version=")).and_then(|v| v.parse::<u64>().ok());
-            let (Some(v), Some(t)) = (version, log_time_us(line)) else { continue };
-            if v == 0 || v > cli.versions {
-                continue;
-            }
-            let ms = (t as f64 - put_at[v as usize - 1] as f64) / 1000.0;
-            if line.contains("acting with new weights") {
-                swapped.push(ms);
-            } else if line.contains("new weights")
-                && (line.contains("via=\"broadcast\"") || line.contains("via=broadcast"))
-            {
-                checked.push(ms);
-            }
+    for line in log.lines() {
+        let version =
+            line.split_whitespace().find_map(|w| w.strip_prefix("version=")).and_then(|v| v.parse::<u64>().ok());
+        let (Some(v), Some(t)) = (version, log_time_us(line)) else { continue };
+        if v == 0 || v as usize > put_at.len() {
+            continue;
+        }
+        let ms = (t as f64 - put_at[v as usize - 1] as f64) / 1000.0;
+        if line.contains("acting with new weights") {
+            swapped.push(ms);
+        } else if line.contains("new weights") && (line.contains("via=\"broadcast\"") || line.contains("via=broadcast"))
+        {
+            checked.push(ms);
         }
     }
-    checked.sort_by(f64::total_cmp);
-    swapped.sort_by(f64::total_cmp);
-    Ok((checked, swapped, bytes_per_message))
+    (checked, swapped)
 }
 
 fn run_all(cli: &Cli) -> Result<()> {

@@ -3,6 +3,7 @@
 //! (actors drain their outbox and print their summary), and no child left
 //! behind when the parent stops early.
 
+use rustix::process::{Pid, Signal};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -16,6 +17,13 @@ pub enum ProcessError {
     Spawn { name: String, source: std::io::Error },
     #[error("{name}: {reason}")]
     Failed { name: String, reason: String },
+}
+
+impl ProcessError {
+    /// `name` failed, for `reason`.
+    pub fn failed(name: &str, reason: impl Into<String>) -> ProcessError {
+        ProcessError::Failed { name: name.into(), reason: reason.into() }
+    }
 }
 
 /// Where the fleet's binaries are.
@@ -135,7 +143,7 @@ impl Proc {
     /// Asks the process to stop (SIGTERM) and waits up to `grace`, then kills it.
     pub fn terminate(&mut self, grace: Duration) -> Option<ExitStatus> {
         let child = self.child.as_mut()?;
-        let _ = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status();
+        let _ = signal(child, Signal::TERM);
         let started = Instant::now();
         while started.elapsed() < grace {
             if let Ok(Some(status)) = child.try_wait() {
@@ -175,6 +183,13 @@ impl Drop for Proc {
     fn drop(&mut self) {
         self.terminate(Duration::from_secs(5));
     }
+}
+
+/// Sends `signal` to the child (SIGTERM: stop cleanly; SIGSTOP/SIGCONT:
+/// freeze and thaw, as a machine that stalls).
+pub fn signal(child: &Child, signal: Signal) -> std::io::Result<()> {
+    let pid = Pid::from_child(child);
+    rustix::process::kill_process(pid, signal).map_err(std::io::Error::from)
 }
 
 /// Waits until something accepts TCP connections at `addr` (host:port).
