@@ -69,7 +69,9 @@ function lineChart(svg, series) {
   let [x0, x1] = [Math.min(...points.map(p => p[0])), Math.max(...points.map(p => p[0]))];
   let [y0, y1] = [Math.min(...points.map(p => p[1])), Math.max(...points.map(p => p[1]))];
   if (x1 === x0) x1 = x0 + 1;
-  if (y1 === y0) { y0 -= 0.5; y1 += 0.5; }
+  // A flat series (the -0.1 reward of a young Pnet) gets a narrow axis around
+  // its value, not one twice as wide as the values a reward can take.
+  if (y1 === y0) { const pad = Math.max(0.05 * Math.abs(y0), 0.01); y0 -= pad; y1 += pad; }
   const x = v => L + (W - L - R) * (v - x0) / (x1 - x0);
   const y = v => H - B - (H - B - T) * (v - y0) / (y1 - y0);
   add("line", { x1: L, y1: H - B, x2: W - R, y2: H - B, stroke: "#999" });
