@@ -36,6 +36,7 @@ use hri_sim::record::collect;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Borrow;
 use std::sync::Arc;
 use std::time::Instant;
 use tracing::info;
@@ -350,7 +351,7 @@ impl From<&PnetAccuracy> for EventAccuracy {
 pub fn measure(
     settings: &CeilingSettings,
     backend: &BackendChoice,
-    mut progress: impl FnMut(&Round),
+    progress: impl FnMut(&Round),
 ) -> Result<FrameCeiling> {
     let started = Instant::now();
     let scenes = preset_scenes()?.len();
@@ -375,6 +376,58 @@ pub fn measure(
         }
     };
     let mut net = AnyBackend::new(backend, settings.frame_size, settings.seed)?;
+    let training = train_best(settings, &mut net, &validation, fixed, scenes, started, progress)?;
+    // One pass of the best weights over the test set; every figure below reads it.
+    let outputs = predict(&net, &test, settings.minibatch)?;
+    let actual: Vec<Events> = test.iter().map(|t| t.events).collect();
+    let test_scored = score_predictions(&outputs, &actual)?;
+    let (probe_reading, probe_reading_by_place) = if settings.target == PnetTarget::Label {
+        let (whole, by_place) = probe_readings(&outputs, &labels, scenes)?;
+        (Some(whole), by_place)
+    } else {
+        (None, Vec::new())
+    };
+    let by_action = breakdowns(&outputs, &actual, |i, a| test[i].action == a)?;
+    let by_label = breakdowns(&outputs, &actual, |i, a| labels[i] == Some(a))?;
+    let oracle = oracle_ceilings(settings)?;
+    Ok(FrameCeiling {
+        settings: settings.clone(),
+        backend: net.numerics(),
+        curve: training.curve,
+        best_round: training.best_round,
+        stopped: training.stopped,
+        test_steps: test.len(),
+        test: (&test_scored).into(),
+        by_action,
+        by_label,
+        majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
+        oracle: oracle.best,
+        label_and_action: oracle.label_and_action,
+        by_label_ceilings: oracle.by_label,
+        probe_reading,
+        probe_reading_by_place,
+    })
+}
+
+/// How training went: the learning curve, the round whose weights were kept, and why it stopped.
+struct TrainingRun {
+    curve: Vec<Round>,
+    best_round: usize,
+    stopped: String,
+}
+
+/// Trains `net` round by round on `fixed` (one epoch a round) or, for None,
+/// on fresh steps, until the validation set stops improving or a limit is
+/// reached, and leaves it with the best round's weights.
+fn train_best(
+    settings: &CeilingSettings,
+    net: &mut AnyBackend,
+    validation: &[Transition],
+    fixed: Option<Vec<GrayStep>>,
+    scenes: usize,
+    started: Instant,
+    mut progress: impl FnMut(&Round),
+) -> Result<TrainingRun> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed);
     let (mut curve, mut best, mut best_round, mut since_best) = (Vec::new(), None, 0, 0);
     let mut best_acc = f64::NEG_INFINITY;
@@ -388,37 +441,16 @@ pub fn measure(
             break format!("the time limit ({} min)", settings.max_minutes.unwrap_or(0.0));
         }
         let round_started = Instant::now();
-        let (mut loss, mut batches) = (0.0, 0);
-        if let Some(fixed) = &fixed {
-            // One epoch of the fixed set, in a new order each round.
-            let mut order: Vec<&GrayStep> = fixed.iter().collect();
-            order.shuffle(&mut rng);
-            for chunk in order.chunks(settings.minibatch) {
-                let batch = gray_transitions(settings.frame_size, chunk);
-                let refs: Vec<&Transition> = batch.iter().collect();
-                loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
-                batches += 1;
-            }
-            steps_seen += fixed.len();
-        } else {
-            let per_scene = settings.round_steps.div_ceil(scenes);
-            let mut fresh = transitions(
-                record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?,
-                settings.target,
-            );
-            fresh.shuffle(&mut rng);
-            for chunk in fresh.chunks(settings.minibatch) {
-                let refs: Vec<&Transition> = chunk.iter().collect();
-                loss += net.pnet_adam_step(&net.upload(&refs)?, &settings.adam)? as f64;
-                batches += 1;
-            }
-            steps_seen += fresh.len();
-        }
-        let validation_acc = EventAccuracy::from(&score(&net, &validation, settings.minibatch)?);
+        let trained = match &fixed {
+            Some(fixed) => fixed_epoch(settings, net, fixed, &mut rng)?,
+            None => fresh_round(settings, net, round, scenes, &mut rng)?,
+        };
+        steps_seen += trained.steps;
+        let validation_acc = EventAccuracy::from(&score(net, validation, settings.minibatch)?);
         let r = Round {
             round,
             steps_seen,
-            train_loss: loss / batches.max(1) as f64,
+            train_loss: trained.loss / trained.batches.max(1) as f64,
             validation: validation_acc,
             seconds: round_started.elapsed().as_secs_f64(),
         };
@@ -438,46 +470,119 @@ pub fn measure(
     if let Some(state) = &best {
         net.import_state(state, "the best round's weights")?;
     }
-    // One pass of the best weights over the test set; every figure below reads it.
-    let outputs = predict(&net, &test, settings.minibatch)?;
-    let actual: Vec<Events> = test.iter().map(|t| t.events).collect();
-    let test_scored = score_predictions(&outputs, &actual)?;
-    let (mut probe_reading, mut probe_reading_by_place) = (None, Vec::new());
-    if settings.target == PnetTarget::Label {
-        let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
-        probe_reading = Some(ProbeReading::of(&outputs, &known));
-        // The test set holds each preset's steps in turn.
-        let per_place = test.len() / scenes.max(1);
-        for (k, scene) in preset_scenes()?.iter().enumerate() {
-            let part = k * per_place..((k + 1) * per_place).min(test.len());
-            probe_reading_by_place.push((scene.name.clone(), ProbeReading::of(&outputs[part.clone()], &known[part])));
-        }
+    Ok(TrainingRun { curve, best_round, stopped })
+}
+
+/// What one round trained on, and its summed loss.
+struct RoundTrained {
+    loss: f64,
+    batches: usize,
+    steps: usize,
+}
+
+/// One epoch of the fixed set, in a new order each round.
+fn fixed_epoch(
+    settings: &CeilingSettings,
+    net: &mut AnyBackend,
+    fixed: &[GrayStep],
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<RoundTrained> {
+    let mut order: Vec<&GrayStep> = fixed.iter().collect();
+    order.shuffle(rng);
+    let minibatches = order.chunks(settings.minibatch).map(|chunk| gray_transitions(settings.frame_size, chunk));
+    let (loss, batches) = adam_steps(net, minibatches, &settings.adam)?;
+    Ok(RoundTrained { loss, batches, steps: fixed.len() })
+}
+
+/// One round on fresh random-policy steps, recorded for `round` and shuffled.
+fn fresh_round(
+    settings: &CeilingSettings,
+    net: &mut AnyBackend,
+    round: usize,
+    scenes: usize,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Result<RoundTrained> {
+    let per_scene = settings.round_steps.div_ceil(scenes);
+    let mut fresh =
+        transitions(record(settings, |k| stream_seed(settings.data_seed, Some(round), k), per_scene)?, settings.target);
+    fresh.shuffle(rng);
+    let (loss, batches) = adam_steps(net, fresh.chunks(settings.minibatch), &settings.adam)?;
+    Ok(RoundTrained { loss, batches, steps: fresh.len() })
+}
+
+/// One Adam step of Pnet on each of `batches`: the summed loss and how many steps.
+fn adam_steps<B: Borrow<[Transition]>>(
+    net: &mut AnyBackend,
+    batches: impl Iterator<Item = B>,
+    adam: &AdamConfig,
+) -> Result<(f64, usize)> {
+    let (mut loss, mut count) = (0.0, 0);
+    for batch in batches {
+        let refs: Vec<&Transition> = batch.borrow().iter().collect();
+        loss += net.pnet_adam_step(&net.upload(&refs)?, adam)? as f64;
+        count += 1;
     }
-    // One part per action or label that the test set has.
-    let breakdown = |keep: &dyn Fn(usize) -> bool, what: String| -> Result<Option<Breakdown>> {
-        let part: Vec<usize> = (0..test.len()).filter(|&i| keep(i)).collect();
-        Ok((!part.is_empty())
-            .then(|| -> Result<Breakdown> {
-                let (predicted, happened): (Vec<_>, Vec<_>) = part.iter().map(|&i| (outputs[i], actual[i])).unzip();
-                let scored = score_predictions(&predicted, &happened)?;
-                let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
-                Ok(Breakdown { what, steps: part.len(), accuracy: (&scored).into(), majority: Some(majority) })
-            })
-            .transpose()?)
-    };
-    let by_action = Action::ALL
-        .iter()
-        .map(|&a| breakdown(&|i| test[i].action == a, a.short_name().to_string()))
-        .filter_map(Result::transpose)
-        .collect::<Result<Vec<_>>>()?;
-    let by_label = Action::ALL
-        .iter()
-        .map(|&a| breakdown(&|i| labels[i] == Some(a), a.short_name().to_string()))
-        .filter_map(Result::transpose)
-        .collect::<Result<Vec<_>>>()?;
+    Ok((loss, count))
+}
+
+/// A label probe's reading of the test set, whole and place by place.
+fn probe_readings(
+    outputs: &[[f32; NUM_EVENTS]],
+    labels: &[Option<Action>],
+    scenes: usize,
+) -> Result<(ProbeReading, Vec<(String, ProbeReading)>)> {
+    let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
+    let whole = ProbeReading::of(outputs, &known);
+    // The test set holds each preset's steps in turn.
+    let per_place = labels.len() / scenes.max(1);
+    let mut by_place = Vec::new();
+    for (k, scene) in preset_scenes()?.iter().enumerate() {
+        let part = k * per_place..((k + 1) * per_place).min(labels.len());
+        by_place.push((scene.name.clone(), ProbeReading::of(&outputs[part.clone()], &known[part])));
+    }
+    Ok((whole, by_place))
+}
+
+/// The test set's accuracy over the steps `in_part` puts in each action's
+/// part, one [`Breakdown`] per part that has steps.
+fn breakdowns(
+    outputs: &[[f32; NUM_EVENTS]],
+    actual: &[Events],
+    in_part: impl Fn(usize, Action) -> bool,
+) -> Result<Vec<Breakdown>> {
+    let mut out = Vec::new();
+    for &a in &Action::ALL {
+        let part: Vec<usize> = (0..actual.len()).filter(|&i| in_part(i, a)).collect();
+        if part.is_empty() {
+            continue;
+        }
+        let (predicted, happened): (Vec<_>, Vec<_>) = part.iter().map(|&i| (outputs[i], actual[i])).unzip();
+        let scored = score_predictions(&predicted, &happened)?;
+        let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
+        out.push(Breakdown {
+            what: a.short_name().to_string(),
+            steps: part.len(),
+            accuracy: (&scored).into(),
+            majority: Some(majority),
+        });
+    }
+    Ok(out)
+}
+
+/// The hidden oracle's figures on the test states.
+struct OracleCeilings {
+    /// The best possible predictor.
+    best: EventAccuracy,
+    /// Knowing only the label and the action, per place; None for a label probe.
+    label_and_action: Option<EventAccuracy>,
+    by_label: Vec<LabelCeiling>,
+}
+
+/// Forks the hidden world of the test states for the events' ceilings. The
+/// label is a function of the hidden state: a probe's best possible is
+/// reading it exactly, and the events' oracle says nothing of it.
+fn oracle_ceilings(settings: &CeilingSettings) -> Result<OracleCeilings> {
     let (mut forked, mut places, mut labels_by_place) = (Vec::new(), Vec::new(), Vec::new());
-    // The label is a function of the hidden state: a probe's best possible is
-    // reading it exactly, and the events' oracle says nothing of it.
     let forked_scenes = if settings.target == PnetTarget::Events { preset_scenes()? } else { Vec::new() };
     for (k, scene) in forked_scenes.iter().enumerate() {
         let o = OracleSettings {
@@ -490,29 +595,13 @@ pub fn measure(
         labels_by_place.push(LabelPredictability::of(&states));
         forked.extend(states);
     }
-    let (oracle, label_and_action) = if settings.target == PnetTarget::Events {
+    let (best, label_and_action) = if settings.target == PnetTarget::Events {
         let (p, told) = (Predictability::of(&forked), weighted_by_states(&places));
         (EventAccuracy::from(&p.best), Some(EventAccuracy::from(&told)))
     } else {
         (EventAccuracy { all: 1.0, events: [1.0; NUM_EVENTS] }, None)
     };
-    Ok(FrameCeiling {
-        settings: settings.clone(),
-        backend: net.numerics(),
-        curve,
-        best_round,
-        stopped,
-        test_steps: test.len(),
-        test: (&test_scored).into(),
-        by_action,
-        by_label,
-        majority: EventAccuracy { all: test_scored.majority_all, events: test_scored.majority_per_event },
-        oracle,
-        label_and_action,
-        by_label_ceilings: pool_by_label(&labels_by_place),
-        probe_reading,
-        probe_reading_by_place,
-    })
+    Ok(OracleCeilings { best, label_and_action, by_label: pool_by_label(&labels_by_place) })
 }
 
 impl FrameCeiling {

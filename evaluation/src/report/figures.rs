@@ -2,7 +2,7 @@
 //! right and wrong decisions on the test set (the paper's Figs. 6-10).
 
 use super::paper_values;
-use super::results::{mean_sd, MeanSd, ReportResults};
+use super::results::{MeanSd, ModelResult, ReportResults};
 use crate::error::{io, EvalError, Result};
 use crate::plot::{BarChart, BarSeries, Canvas, LineChart, LineSeries};
 use crate::protocol::Study;
@@ -99,68 +99,14 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
     let dir = out.join("figures").join("decisions");
     std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let mut figs = Figures::default();
-    let seeds = r.seeds.len();
-    let over = if seeds > 1 { format!(" (mean of {seeds} seeds, whiskers: one sd)") } else { String::new() };
-
-    // Figure 5 over episodes: total live reward after each episode.
-    let mut lines = Vec::new();
-    for name in ["qnet_im", "qnet_d"] {
-        let per_episode: Vec<(f64, f64)> = (0..r.profile.episodes as usize)
-            .filter_map(|e| {
-                r.over_seeds(name, |m| m.live_reward_per_episode.get(e).copied()).map(|v| ((e + 1) as f64, v.mean))
-            })
-            .collect();
-        if !per_episode.is_empty() {
-            let label = r.label(name);
-            lines.push(LineSeries { name: label, points: per_episode, dashed: false });
-        }
-    }
-    if let Some(random) = r.random_over_seeds(|x| Some(crate::live::LiveTally::sum(&x.live).total_reward)) {
-        let last = r.profile.episodes.max(1) as f64;
-        lines.push(LineSeries {
-            name: "random".into(),
-            points: vec![(1.0, random.mean), (last, random.mean)],
-            dashed: true,
-        });
-    }
-    let steps = r.profile.live_steps_per_scene * r.live_scenes.len();
-    let mean_of = if seeds > 1 { format!(" (mean of {seeds} seeds)") } else { String::new() };
-    let chart = LineChart {
-        title: format!("Total intrinsic reward over {steps} live steps after each episode{mean_of}"),
-        x_label: "episode".into(),
-        y_label: "reward".into(),
-        series: lines,
-        range: None,
-    };
     write(
         out,
         "reward-per-episode.png",
-        &chart.render(),
+        &reward_per_episode_chart(r).render(),
         "Total reward (neutral table, scored by the final Qnet_im's Pnet) of the greedy policy in the three scenes after each episode, against the random policy (dashed).",
         &mut figs.plots,
     )?;
-
-    // Table 2 as bars.
-    let mut bars = Vec::new();
-    for name in ["qnet_d", "qnet_im"] {
-        let label = r.label(name);
-        for mode in ["G-D", "G", "D"] {
-            bars.push(series(&format!("{label} {mode}"), f1_cells(r, name, mode)));
-        }
-    }
-    let mut random: Vec<Option<MeanSd>> =
-        (0..NUM_ACTIONS).map(|i| r.random_over_seeds(|x| x.decisions.per_action[i].f1)).collect();
-    random.push(r.random_over_seeds(|x| x.decisions.overall.f1));
-    bars.push(series("random", random));
-    let chart = BarChart {
-        title: format!("F1 per action against the evaluator label (Table 2){over}"),
-        y_label: "F1".into(),
-        groups: action_groups(true),
-        series: bars,
-        range: (0.0, 1.0),
-    };
-    write(out, "f1-per-action.png", &chart.render(), "Table 2 as bars: F1 per action and overall (micro average, as the paper) of each model's greedy action, fused and per stream, and of the random policy.", &mut figs.plots)?;
-
+    write(out, "f1-per-action.png", &f1_per_action_chart(r).render(), "Table 2 as bars: F1 per action and overall (micro average, as the paper) of each model's greedy action, fused and per stream, and of the random policy.", &mut figs.plots)?;
     write(
         out,
         "reward-tables.png",
@@ -175,81 +121,144 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
         "Figure 11b: the #C = 0 penalty of the neutral table from 0 to 1; top F1, bottom the share of each greedy action.",
         &mut figs.plots,
     )?;
+    write(
+        out,
+        "pnet-per-episode.png",
+        &Canvas::stack(&[pnet_loss_chart(r).render(), pnet_accuracy_chart(r).render()]),
+        "Pnet's training loss, and its accuracy (all three events right) on the replayed minibuffers and on the test set, after each episode; dashed: always guessing the test set's most common outcome, and the levels of Table 1 (the paper's Pnet; the frame ceiling and the hidden oracle where the report has them).",
+        &mut figs.plots,
+    )?;
+    (figs.correct, figs.incorrect) = decision_sheets(out, test, qnet_im_fused)?;
+    Ok(figs)
+}
 
-    // Pnet's learning: training loss, and accuracy on the replayed data and the test set.
-    let per_episode = |f: &dyn Fn(&super::results::ModelResult, usize) -> Option<f64>| -> Vec<(f64, f64)> {
-        (0..r.profile.episodes as usize)
-            .filter_map(|e| {
-                mean_sd(r.seeds.iter().map(|s| s.model("qnet_im").and_then(|m| f(m, e))))
-                    .map(|v| ((e + 1) as f64, v.mean))
-            })
-            .collect()
-    };
-    let loss = LineChart {
-        title: format!("Pnet (of Qnet_im): training BCE per episode{mean_of}"),
+/// " (mean of N seeds{extra})" where the report has several seeds, else nothing.
+fn mean_of_seeds(r: &ReportResults, extra: &str) -> String {
+    let seeds = r.seeds.len();
+    if seeds > 1 {
+        format!(" (mean of {seeds} seeds{extra})")
+    } else {
+        String::new()
+    }
+}
+
+/// `f` of `model` after each episode, averaged over seeds, as (episode, mean) points where defined.
+fn per_episode(r: &ReportResults, model: &str, f: impl Fn(&ModelResult, usize) -> Option<f64>) -> Vec<(f64, f64)> {
+    (0..r.profile.episodes as usize)
+        .filter_map(|e| r.over_seeds(model, |m| f(m, e)).map(|v| ((e + 1) as f64, v.mean)))
+        .collect()
+}
+
+/// A dashed level at `value` from episode 1 to episode `last`.
+fn flat_line(name: &str, value: f64, last: f64) -> LineSeries {
+    LineSeries { name: name.into(), points: vec![(1.0, value), (last, value)], dashed: true }
+}
+
+/// Figure 5 over episodes: total live reward after each episode, against the random policy.
+fn reward_per_episode_chart(r: &ReportResults) -> LineChart {
+    let mut lines = Vec::new();
+    for name in ["qnet_im", "qnet_d"] {
+        let points = per_episode(r, name, |m, e| m.live_reward_per_episode.get(e).copied());
+        if !points.is_empty() {
+            lines.push(LineSeries { name: r.label(name), points, dashed: false });
+        }
+    }
+    if let Some(random) = r.random_over_seeds(|x| Some(crate::live::LiveTally::sum(&x.live).total_reward)) {
+        lines.push(flat_line("random", random.mean, r.profile.episodes.max(1) as f64));
+    }
+    let steps = r.profile.live_steps_per_scene * r.live_scenes.len();
+    LineChart {
+        title: format!("Total intrinsic reward over {steps} live steps after each episode{}", mean_of_seeds(r, "")),
+        x_label: "episode".into(),
+        y_label: "reward".into(),
+        series: lines,
+        range: None,
+    }
+}
+
+/// Table 2 as bars: F1 per action of each model's greedy modes and of the random policy.
+fn f1_per_action_chart(r: &ReportResults) -> BarChart {
+    let mut bars = Vec::new();
+    for name in ["qnet_d", "qnet_im"] {
+        let label = r.label(name);
+        for mode in ["G-D", "G", "D"] {
+            bars.push(series(&format!("{label} {mode}"), f1_cells(r, name, mode)));
+        }
+    }
+    let mut random: Vec<Option<MeanSd>> =
+        (0..NUM_ACTIONS).map(|i| r.random_over_seeds(|x| x.decisions.per_action[i].f1)).collect();
+    random.push(r.random_over_seeds(|x| x.decisions.overall.f1));
+    bars.push(series("random", random));
+    BarChart {
+        title: format!("F1 per action against the evaluator label (Table 2){}", mean_of_seeds(r, ", whiskers: one sd")),
+        y_label: "F1".into(),
+        groups: action_groups(true),
+        series: bars,
+        range: (0.0, 1.0),
+    }
+}
+
+/// Qnet_im's Pnet: its training loss per episode.
+fn pnet_loss_chart(r: &ReportResults) -> LineChart {
+    LineChart {
+        title: format!("Pnet (of Qnet_im): training BCE per episode{}", mean_of_seeds(r, "")),
         x_label: "episode".into(),
         y_label: "BCE".into(),
         series: vec![LineSeries {
             name: "training loss".into(),
-            points: per_episode(&|m, e| m.history.get(e).and_then(|h| h.pnet_loss).map(f64::from)),
+            points: per_episode(r, "qnet_im", |m, e| m.history.get(e).and_then(|h| h.pnet_loss).map(f64::from)),
             dashed: false,
         }],
         range: None,
+    }
+}
+
+/// Qnet_im's Pnet: its accuracy on the replayed data and the test set per
+/// episode, with the levels Table 1 reads it against.
+fn pnet_accuracy_chart(r: &ReportResults) -> LineChart {
+    let pnet_line = |name: &str, f: &dyn Fn(&ModelResult, usize) -> Option<f64>, dashed: bool| LineSeries {
+        name: name.into(),
+        points: per_episode(r, "qnet_im", f),
+        dashed,
     };
     // The levels Table 1 reads Pnet against, drawn flat over the episodes where they are known.
     let episodes = r.profile.episodes as f64;
-    let level = |name: &str, value: f64| LineSeries {
-        name: name.into(),
-        points: vec![(1.0, value), (episodes, value)],
-        dashed: true,
-    };
-    let mut levels = vec![level("the paper's Pnet", paper_values::PNET_ACCURACY[0] / 100.0)];
+    let mut levels = vec![flat_line("the paper's Pnet", paper_values::PNET_ACCURACY[0] / 100.0, episodes)];
     if let Some(c) = &r.frame_ceiling {
-        levels.push(level("frame ceiling", c.test.all));
+        levels.push(flat_line("frame ceiling", c.test.all, episodes));
     }
     if let Some(o) = &r.oracle {
-        levels.push(level("hidden oracle", o.pooled.predictability.best.all));
+        levels.push(flat_line("hidden oracle", o.pooled.predictability.best.all, episodes));
     }
-    let accuracy = LineChart {
+    LineChart {
         title: "Pnet: all three events right, per episode".into(),
         x_label: "episode".into(),
         y_label: "accuracy".into(),
         series: [
-            LineSeries {
-                name: "replayed (training)".into(),
-                points: per_episode(&|m, e| m.history.get(e).and_then(|h| h.pnet_accuracy_all).map(f64::from)),
-                dashed: false,
-            },
-            LineSeries {
-                name: "test set".into(),
-                points: per_episode(&|m, e| m.pnet_test_per_episode.get(e).map(|a| a.all)),
-                dashed: false,
-            },
-            LineSeries {
-                name: "test set, majority guess".into(),
-                points: per_episode(&|m, e| m.pnet_test_per_episode.get(e).map(|a| a.majority_all)),
-                dashed: true,
-            },
+            pnet_line(
+                "replayed (training)",
+                &|m, e| m.history.get(e).and_then(|h| h.pnet_accuracy_all).map(f64::from),
+                false,
+            ),
+            pnet_line("test set", &|m, e| m.pnet_test_per_episode.get(e).map(|a| a.all), false),
+            pnet_line("test set, majority guess", &|m, e| m.pnet_test_per_episode.get(e).map(|a| a.majority_all), true),
         ]
         .into_iter()
         .chain(levels)
         .collect(),
         range: Some((0.0, 1.0)),
-    };
-    write(
-        out,
-        "pnet-per-episode.png",
-        &Canvas::stack(&[loss.render(), accuracy.render()]),
-        "Pnet's training loss, and its accuracy (all three events right) on the replayed minibuffers and on the test set, after each episode; dashed: always guessing the test set's most common outcome, and the levels of Table 1 (the paper's Pnet; the frame ceiling and the hidden oracle where the report has them).",
-        &mut figs.plots,
-    )?;
+    }
+}
 
-    // Figs. 6-10: contact sheets of Qnet_im's decisions.
+/// Figs. 6-10: contact sheets of Qnet_im's decisions, one right one per
+/// action where there is one, and up to [`INCORRECT_SHEETS`] wrong ones.
+fn decision_sheets(out: &Path, test: &[Step], qnet_im_fused: &[Action]) -> Result<(Vec<Figure>, Vec<Figure>)> {
     let label_of = |i: usize| test[i].label.expect("test steps are labelled");
+    let mut correct = Vec::new();
     for a in Action::ALL {
         if let Some(i) = (0..test.len()).find(|&i| qnet_im_fused[i] == a && label_of(i) == a) {
             let name = format!("decisions/correct-{}.png", a.short_name());
-            figs.correct.push(sheet(out, &name, &test[i], i, qnet_im_fused[i])?);
+            correct.push(sheet(out, &name, &test[i], i, qnet_im_fused[i])?);
         }
     }
     let pair = |i: usize| (qnet_im_fused[i], label_of(i));
@@ -266,11 +275,12 @@ pub fn write_figures(out: &Path, r: &ReportResults, test: &[Step], qnet_im_fused
             picked.push(i);
         }
     }
+    let mut incorrect = Vec::new();
     for i in picked {
         let name = format!("decisions/incorrect-{i}.png");
-        figs.incorrect.push(sheet(out, &name, &test[i], i, qnet_im_fused[i])?);
+        incorrect.push(sheet(out, &name, &test[i], i, qnet_im_fused[i])?);
     }
-    Ok(figs)
+    Ok((correct, incorrect))
 }
 
 fn sheet(out: &Path, name: &str, step: &Step, i: usize, chosen: Action) -> Result<Figure> {

@@ -5,7 +5,7 @@
 //! "Overall" is the micro average, the one the paper's overall cells fit
 //! (`crate::confusion`); the macro average is an extra row.
 
-use super::figures::Figures;
+use super::figures::{Figure, Figures};
 use super::paper_values as paper;
 use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
@@ -89,10 +89,30 @@ impl Columns<'_> {
 /// The whole REPORT.md.
 pub fn render(r: &ReportResults, figures: &Figures) -> String {
     let c = Columns { r };
-    let p = &r.profile;
     let mut md = String::new();
+    introduction(&mut md, r);
+    let _ = writeln!(md, "## What it shows\n");
+    policy_findings(&mut md, r, &c);
+    pnet_findings(&mut md, r, &c);
+    md.push('\n');
+
+    settings(&mut md, r);
+    ceilings(&mut md, r, &c);
+    table1(&mut md, r);
+    table2(&mut md, &c);
+    table3(&mut md, &c);
+    figure5(&mut md, &c);
+    study(&mut md, &c, Study::RewardTable, "Figure 11a: the reward tables");
+    study(&mut md, &c, Study::Penalty, "Figure 11b: the penalty sweep");
+    training(&mut md, r);
+    figures_section(&mut md, figures);
+    md
+}
+
+/// The title, the run's settings and durations, and how to read the cells.
+fn introduction(md: &mut String, r: &ReportResults) {
+    let p = &r.profile;
     let seeds: Vec<String> = r.seeds.iter().map(|s| s.seed.to_string()).collect();
-    let live_steps = p.live_steps_per_scene * r.live_scenes.len();
     let _ = writeln!(md, "# The paper's evaluation, reproduced on the simulated public place\n");
     let _ = writeln!(
         md,
@@ -144,9 +164,12 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
          \"Overall\" is the micro average: the four one-vs-rest tables added together. The paper does not name its average, \
          but its overall cells are the micro average of its rows (Table 3: FPR = FNR / 3). The macro average is an extra row.\n"
     );
+}
 
-    // What it shows, computed from the numbers below.
-    let _ = writeln!(md, "## What it shows\n");
+/// What it shows of the policies, computed from the numbers below: F1, live reward and handshake ratio.
+fn policy_findings(md: &mut String, r: &ReportResults, c: &Columns) {
+    let p = &r.profile;
+    let live_steps = p.live_steps_per_scene * r.live_scenes.len();
     let f1 = |m: &str| c.decision(m, if m == "random" { "random" } else { "G-D" }, |d| d.overall.f1);
     let reward = |m: &str| c.live(m, |t| Some(t.total_reward));
     let (im, d, rand) = (f1("qnet_im"), f1("qnet_d"), f1("random"));
@@ -190,6 +213,10 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
         num(ratio("qnet_d"), 3),
         num(ratio("random"), 3)
     );
+}
+
+/// What it shows of Pnet and the reward study: Pnet's accuracy, wait-hacking and how often #C = 0.
+fn pnet_findings(md: &mut String, r: &ReportResults, c: &Columns) {
     let pnet_all = r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.all));
     let majority = r.over_seeds("qnet_im", |m| m.pnet_test.as_ref().map(|a| a.majority_all));
     let _ = writeln!(
@@ -222,32 +249,24 @@ pub fn render(r: &ReportResults, figures: &Figures) -> String {
         pct(c0_live),
         pct(c0_train)
     );
-    md.push('\n');
+}
 
-    settings(&mut md, r);
-    ceilings(&mut md, r, &c);
-    table1(&mut md, r);
-    table2(&mut md, &c);
-    table3(&mut md, &c);
-    figure5(&mut md, &c);
-    study(&mut md, &c, Study::RewardTable, "Figure 11a: the reward tables");
-    study(&mut md, &c, Study::Penalty, "Figure 11b: the penalty sweep");
-    training(&mut md, r);
-
+/// The figures, and the decision sheets of Qnet_im.
+fn figures_section(md: &mut String, figures: &Figures) {
     let _ = writeln!(md, "## Figures\n");
-    for f in &figures.plots {
-        let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
-    }
+    figure_list(md, &figures.plots);
     let _ = writeln!(md, "### Decisions of Qnet_im on the test set (Figs. 6-10)\n");
     let _ = writeln!(md, "Right decisions, one per action where there is one (the paper's Figs. 6-9):\n");
-    for f in &figures.correct {
-        let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
-    }
+    figure_list(md, &figures.correct);
     let _ = writeln!(md, "Wrong decisions (the paper's Fig. 10):\n");
-    for f in &figures.incorrect {
+    figure_list(md, &figures.incorrect);
+}
+
+/// Each figure as an image with its caption below it.
+fn figure_list(md: &mut String, figures: &[Figure]) {
+    for f in figures {
         let _ = writeln!(md, "![{}]({})\n\n{}\n", f.path, f.path, f.caption);
     }
-    md
 }
 
 fn settings(md: &mut String, r: &ReportResults) {

@@ -38,6 +38,7 @@ pub mod run_state;
 
 use crate::data::{self, scene_seed, Purpose, SceneSteps};
 use crate::error::{io, EvalError, Result};
+use crate::frame_ceiling::FrameCeiling;
 use crate::live::{live_evaluation, LiveTally};
 use crate::nets::{load_pnet, load_qnet};
 use crate::protocol::{models, ModelSpec, Profile};
@@ -56,6 +57,7 @@ use hri_sim::oracle::objectives::agreement;
 use hri_sim::place::SceneConfig;
 use hri_sim::policy::{Policy, QnetPolicy, RandomPolicy};
 use results::{DecisionResult, Durations, ModelResult, RandomResult, ReportResults, SeedResult, SourceSummary};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tracing::{info, info_span, warn};
@@ -93,6 +95,13 @@ struct Progress {
 }
 
 impl Progress {
+    /// The progress of `run` with `models` models, counted from `started`.
+    fn for_run(run: &ReportRun, models: usize, started: Instant) -> Progress {
+        let seeds = run.profile.seeds.len();
+        let of = 1 + seeds * (2 * models + 1) + 1 + run.test_data.is_empty() as usize;
+        Progress { done: 0, of, started }
+    }
+
     fn stage(&mut self, what: &str) {
         self.done += 1;
         info!(
@@ -111,12 +120,51 @@ pub fn model_dir(out: &Path, model: &str, seed: u64) -> PathBuf {
 /// Runs the whole protocol and writes the report folder; returns what it measured.
 pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
     let started = Instant::now();
-    let profile = &run.profile;
-    profile.validate()?;
+    run.profile.validate()?;
     let specs = select_models(&run.models)?;
-    // Read first, so that a wrong file is refused before hours of work. Both
-    // were scored on the simulated test set, so neither stands beside a Pnet
-    // scored on dataset folders.
+    let comparisons = read_comparisons(run)?;
+    let span = info_span!("report", profile = %run.profile.name);
+    let _enter = span.enter();
+    prepare_report_folder(run, &specs)?;
+    let mut progress = Progress::for_run(run, specs.len(), started);
+    let data = record_data(run, &specs, &mut progress)?;
+    let training = train_models(run, &specs, data.memory, &data.test, &mut progress)?;
+    let evaluation = evaluate_models(run, &specs, &data.test, &training, &mut progress)?;
+    let results = ReportResults {
+        profile: run.profile.clone(),
+        models: specs,
+        backend: training.backend,
+        train_data: data.train_summary,
+        test_data: data.test.summary,
+        live_scenes: data.test.live_scenes.iter().map(|s| s.name.clone()).collect(),
+        seeds: evaluation.seeds,
+        durations: Durations {
+            data: data.seconds,
+            training: training.seconds,
+            evaluation: evaluation.seconds,
+            evaluation_measured: evaluation.measured_seconds,
+            total: 0.0,
+        },
+        oracle: data.test.oracle,
+        frame_ceiling: comparisons.frame_ceiling,
+        pnet_side_run: comparisons.pnet_side_run,
+    };
+    write_report(run, results, &data.test.steps, &evaluation.sheet_decisions, started, &mut progress)
+}
+
+/// The figures measured apart from the run that stand beside its Pnet in Table 1.
+struct Comparisons {
+    frame_ceiling: Option<FrameCeiling>,
+    pnet_side_run: Option<FrameCeiling>,
+}
+
+/// Before any work, the comparisons: takes the run, gives the frame ceiling
+/// and the Pnet side run it names, read now so that a wrong file is refused
+/// before hours of work.
+fn read_comparisons(run: &ReportRun) -> Result<Comparisons> {
+    let profile = &run.profile;
+    // Both were scored on the simulated test set, so neither stands beside a
+    // Pnet scored on dataset folders.
     if let (Some(path), false) = (run.frame_ceiling.as_ref().or(run.pnet_side_run.as_ref()), run.test_data.is_empty()) {
         return Err(EvalError::Config(format!(
             "{}: scored on the simulated test set, so it cannot stand beside a Pnet tested on dataset folders",
@@ -148,110 +196,182 @@ pub fn run_report(run: &ReportRun) -> Result<ReportResults> {
         )?),
         None => None,
     };
-    let span = info_span!("report", profile = %profile.name);
-    let _enter = span.enter();
+    Ok(Comparisons { frame_ceiling, pnet_side_run })
+}
+
+/// Before the stages, the report folder: takes the run and its models, and
+/// gives a folder restored from the run state, checked to hold models of
+/// this run's training data, and holding the profile; the state then holds
+/// what the folder does.
+fn prepare_report_folder(run: &ReportRun, specs: &[ModelSpec]) -> Result<()> {
     std::fs::create_dir_all(&run.out).map_err(io(&run.out))?;
     if let Some(state) = &run.state {
         run_state::restore(state, &run.out)?;
     }
     check_training_data(run)?;
     let profile_path = run.out.join("profile.toml");
-    std::fs::write(&profile_path, profile.to_toml()).map_err(io(&profile_path))?;
+    std::fs::write(&profile_path, run.profile.to_toml()).map_err(io(&profile_path))?;
     if let Some(state) = &run.state {
         // What the report folder holds that the state does not yet (a run started without `--state`).
-        run_state::save(&run.out, state, &specs, profile)?;
+        run_state::save(&run.out, state, specs, &run.profile)?;
     }
-    let stages = 1 + profile.seeds.len() * (2 * specs.len() + 1) + 1 + run.test_data.is_empty() as usize;
-    let mut progress = Progress { done: 0, of: stages, started };
+    Ok(())
+}
 
-    // The data every model trains and is tested on.
+/// What every model trains and is tested on.
+struct ReportData {
+    train_summary: Vec<SourceSummary>,
+    /// The training data, when some model still has episodes to train ([`training_data`]).
+    memory: Option<InMemoryReplay>,
+    test: TestSet,
+    /// What recording the data and forking the oracle took.
+    seconds: f64,
+}
+
+/// What the evaluation reads: the test set, the live scenes and the oracle.
+struct TestSet {
+    summary: Vec<SourceSummary>,
+    steps: Vec<Step>,
+    labels: Vec<Action>,
+    /// The scenes the live runs play in.
+    live_scenes: Vec<SceneConfig>,
+    /// The hidden world of a simulated test set; None on dataset folders.
+    oracle: Option<ceilings::ReportOracle>,
+}
+
+/// Stage 1, the data: takes the run and its models, gives the training data
+/// (kept only where a model still trains), the test set and, on a simulated
+/// test set, its oracle.
+fn record_data(run: &ReportRun, specs: &[ModelSpec], progress: &mut Progress) -> Result<ReportData> {
+    let profile = &run.profile;
     progress.stage("recording the training data and the test set");
     let t = Instant::now();
-    let (train_summary, memory) = training_data(run, &specs)?;
+    let (train_summary, memory) = training_data(run, specs)?;
     let test = if run.test_data.is_empty() {
         data::simulate(profile.frame_size, profile.test_steps_per_scene, profile.data_seed, Purpose::Test)?
     } else {
         data::read_datasets(&run.test_data, profile.frame_size)?
     };
-    let test_summary: Vec<SourceSummary> = test.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
-    let test_steps: Vec<Step> = test.into_iter().flat_map(|s| s.steps).collect();
-    let test_labels = labels(&test_steps)?;
-    let scenes = data::preset_scenes()?;
+    let summary: Vec<SourceSummary> = test.iter().map(|s| SourceSummary::of(&s.source, &s.steps)).collect();
+    let steps: Vec<Step> = test.into_iter().flat_map(|s| s.steps).collect();
+    let labels = labels(&steps)?;
+    let live_scenes = data::preset_scenes()?;
     let oracle = if run.test_data.is_empty() {
         progress.stage("forking the test set's hidden world (the oracle)");
-        let o = ceilings::oracle_of_test_set(profile, &specs, &test_steps)?;
+        let o = ceilings::oracle_of_test_set(profile, specs, &steps)?;
         info!(seconds = format!("{:.1}", o.seconds), "oracle ready");
         Some(o)
     } else {
         None
     };
-    let data_seconds = t.elapsed().as_secs_f64();
-    info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = test_steps.len(), "data ready");
+    let seconds = t.elapsed().as_secs_f64();
+    info!(train = train_summary.iter().map(|s| s.steps).sum::<usize>(), test = steps.len(), "data ready");
+    let test = TestSet { summary, steps, labels, live_scenes, oracle };
+    Ok(ReportData { train_summary, memory, test, seconds })
+}
 
-    // Training: every model at every seed, resuming what earlier runs left;
-    // what each episode is evaluated on is measured as it becomes measurable.
+/// What training every model gave.
+struct Training {
+    /// The seconds each (model, seed) trained in this run; 0 where its checkpoints were complete.
+    seconds_by_model: HashMap<(String, u64), f64>,
+    /// The backend's name.
+    backend: String,
+    seconds: f64,
+}
+
+/// Stage 2, training: takes the run, its models, the training data and the
+/// test set, and trains every model at every seed, resuming what earlier runs
+/// left; what each episode is evaluated on is measured as it becomes
+/// measurable. Gives the seconds each took; the training data is dropped.
+fn train_models(
+    run: &ReportRun,
+    specs: &[ModelSpec],
+    memory: Option<InMemoryReplay>,
+    test: &TestSet,
+    progress: &mut Progress,
+) -> Result<Training> {
     let t = Instant::now();
-    let mut train_seconds = std::collections::HashMap::new();
+    let mut seconds_by_model = HashMap::new();
     let mut backend = String::new();
-    for &seed in &profile.seeds {
-        let mut ctx = EvalContext::new(run, seed, &scenes, &test_steps, &test_labels);
+    for &seed in &run.profile.seeds {
+        let mut ctx = EvalContext::new(run, seed, &test.live_scenes, &test.steps, &test.labels);
         for (k, spec) in specs.iter().enumerate() {
             progress.stage(&format!("training {} (seed {seed})", spec.name));
-            let (secs, name) = train_model(run, spec, seed, memory.as_ref(), &specs[..k], &mut ctx, &specs)?;
-            train_seconds.insert((spec.name.clone(), seed), secs);
+            let (secs, name) = train_model(run, spec, seed, memory.as_ref(), &specs[..k], &mut ctx, specs)?;
+            seconds_by_model.insert((spec.name.clone(), seed), secs);
             backend = name;
         }
     }
-    let training = t.elapsed().as_secs_f64();
+    let seconds = t.elapsed().as_secs_f64();
     // At 198x198 the replay memory is about 10 GB; evaluation reads only the test set.
     drop(memory);
+    Ok(Training { seconds_by_model, backend, seconds })
+}
 
-    // Evaluation, from the checkpoints.
+/// What evaluating every model gave.
+struct Evaluation {
+    seeds: Vec<SeedResult>,
+    /// Qnet_im's fused decisions at the first seed, for the decision sheets.
+    sheet_decisions: Vec<Action>,
+    seconds: f64,
+    /// What measuring the results took, in this run and the earlier ones whose records it took.
+    measured_seconds: f64,
+}
+
+/// Stage 3, evaluation: takes the run, its models, the test set and the
+/// training's seconds, and gives every model's and the random policy's
+/// results at every seed, from the checkpoints.
+fn evaluate_models(
+    run: &ReportRun,
+    specs: &[ModelSpec],
+    test: &TestSet,
+    training: &Training,
+    progress: &mut Progress,
+) -> Result<Evaluation> {
+    let profile = &run.profile;
     let t = Instant::now();
     let mut seeds = Vec::new();
-    // Qnet_im's fused decisions at the first seed, for the decision sheets.
     let mut sheet_decisions = Vec::new();
-    let mut evaluation_measured = 0.0;
+    let mut measured_seconds = 0.0;
     for &seed in &profile.seeds {
-        let mut ctx = EvalContext::new(run, seed, &scenes, &test_steps, &test_labels);
+        let mut ctx = EvalContext::new(run, seed, &test.live_scenes, &test.steps, &test.labels);
         if !ctx.find_reference()? {
             // Not there: the error names the checkpoint that is missing.
             final_file(&model_dir(&run.out, "qnet_im", seed), profile.episodes, PNET_FILE)?;
         }
         let mut results = Vec::new();
-        for spec in &specs {
+        for spec in specs {
             progress.stage(&format!("evaluating {} (seed {seed})", spec.name));
             let (mut r, fused) = ctx.evaluate_model(spec)?;
             r.oracle_agreement =
-                oracle.as_ref().and_then(|o| o.policy_of(spec)).and_then(|p| agreement(&fused, &p.actions));
+                test.oracle.as_ref().and_then(|o| o.policy_of(spec)).and_then(|p| agreement(&fused, &p.actions));
             if spec.name == "qnet_im" && seed == profile.seeds[0] {
                 sheet_decisions = fused;
             }
-            r.train_seconds = train_seconds.get(&(spec.name.clone(), seed)).copied().unwrap_or(0.0);
+            r.train_seconds = training.seconds_by_model.get(&(spec.name.clone(), seed)).copied().unwrap_or(0.0);
             results.push(r);
         }
         progress.stage(&format!("evaluating the random policy (seed {seed})"));
         let random = ctx.evaluate_random()?;
         seeds.push(SeedResult { seed, models: results, random });
-        evaluation_measured += ctx.records.measured_seconds();
+        measured_seconds += ctx.records.measured_seconds();
     }
-    let evaluation = t.elapsed().as_secs_f64();
+    Ok(Evaluation { seeds, sheet_decisions, seconds: t.elapsed().as_secs_f64(), measured_seconds })
+}
 
-    let mut results = ReportResults {
-        profile: profile.clone(),
-        models: specs,
-        backend,
-        train_data: train_summary,
-        test_data: test_summary,
-        live_scenes: scenes.iter().map(|s| s.name.clone()).collect(),
-        seeds,
-        durations: Durations { data: data_seconds, training, evaluation, evaluation_measured, total: 0.0 },
-        oracle,
-        frame_ceiling,
-        pnet_side_run,
-    };
+/// The last stage, the report: takes the results, the test set's steps and
+/// Qnet_im's decisions on them, and writes the figures, results.json and
+/// REPORT.md; gives the results with the run's total duration.
+fn write_report(
+    run: &ReportRun,
+    mut results: ReportResults,
+    test_steps: &[Step],
+    sheet_decisions: &[Action],
+    started: Instant,
+    progress: &mut Progress,
+) -> Result<ReportResults> {
     progress.stage("writing figures and REPORT.md");
-    let figures = figures::write_figures(&run.out, &results, &test_steps, &sheet_decisions)?;
+    let figures = figures::write_figures(&run.out, &results, test_steps, sheet_decisions)?;
     results.durations.total = started.elapsed().as_secs_f64();
     let json = serde_json::to_vec_pretty(&results).map_err(|e| EvalError::Config(format!("results.json: {e}")))?;
     let json_path = run.out.join("results.json");
