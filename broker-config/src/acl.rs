@@ -1,5 +1,5 @@
 //! The secure profile's access control: deny by default, and for each role
-//! exactly the messages it needs (issue 19). Zenoh's ACL has no placeholders
+//! exactly the messages it needs. Zenoh's ACL has no placeholders
 //! (a rule cannot say "this robot's own key"), so each robot gets its own
 //! subject, rules and policy; [`access_control`] writes them for a fleet and
 //! `hri-router acl --robot SITE/ROBOT ...` prints them for an operator.

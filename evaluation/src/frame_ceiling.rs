@@ -1,4 +1,4 @@
-//! The frame ceiling (issue 26): the best a Pnet can learn from the frames.
+//! The frame ceiling: the best a Pnet can learn from the frames.
 //!
 //! The paper's Pnet architecture is trained supervised, with Adam, on a
 //! stream of fresh random-policy steps of the three presets (each round
@@ -14,7 +14,7 @@
 //! With [`TrainingSource::ReportData`] the same net, optimiser and scoring
 //! train instead on a fixed set, the report's own training data (the steps
 //! the `paper` profile's Pnet learns from), one epoch a round. That is not a
-//! ceiling but the side run of issue 26: it tells whether the gap between
+//! ceiling but a side run: it tells whether the gap between
 //! the paper-schedule Pnet and the frame ceiling is the optimiser and its
 //! schedule (Adam on the same data closes it) or the amount of data (it
 //! does not). A report refuses it as a frame ceiling.

@@ -1,4 +1,4 @@
-//! How much of the evaluators' label a label probe reads (issue 26), beyond
+//! How much of the evaluators' label a label probe reads, beyond
 //! "read exactly": a probe whose output for a rare label never passes 0.5
 //! may still rank that label's states above the others (it reads the cue,
 //! but not surely enough), or not at all (the frames do not show it). Per

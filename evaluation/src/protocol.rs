@@ -286,7 +286,7 @@ mod tests {
         // The first paper report's profile names what it ran with.
         let old: Profile = toml::from_str(include_str!("../../docs/paper-report/first-run/profile.toml")).unwrap();
         assert_eq!((old.pnet_loss, old.rounding), (PnetLoss::Mean, Rounding::Half));
-        // The side run of issue 18 differs from the paper profile in its rounding only.
+        // The half-rounding side run differs from the paper profile in its rounding only.
         let half: Profile = toml::from_str(include_str!("../../docs/paper-report/half-rounding/profile.toml")).unwrap();
         assert_eq!(half, Profile { name: "paper-half-rounding".into(), rounding: Rounding::Half, ..Profile::paper() });
         assert_eq!(p.train_steps_per_scene * 3, 13_938);

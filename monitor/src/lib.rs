@@ -1,4 +1,4 @@
-//! hri-monitor: a read-only view of the fleet (issue 28).
+//! hri-monitor: a read-only view of the fleet.
 //!
 //! It joins the fleet as a client that only reads ([`watch`]): the robots'
 //! status, the learner's episode reports, the replay service's stats and

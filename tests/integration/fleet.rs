@@ -53,7 +53,7 @@ fn the_fleet_trains_shares_weights_and_stores_every_step_once() {
     assert!(report.actors.iter().all(|a| a.refused == 0), "{:?}", report.actors);
 }
 
-/// Issue 4's foreign process (issue 19, item 4): while the fleet trains, a
+/// The foreign process: while the fleet trains, a
 /// process that is not part of it puts garbage, truncated messages, another
 /// schema, another kind, wrong frame sizes, oversized payloads, NaN weights
 /// (signed with the learner's key, as if it had leaked), forged
@@ -225,7 +225,7 @@ fn an_outage_of_the_router_loses_no_step_and_does_not_slow_the_robots() {
     assert_eq!(stats.in_memory, 2 * STEPS as u64);
 }
 
-/// Issue 28, item 3: the fleet's experience as a dataset. Two robots' steps,
+/// The fleet's experience as a dataset. Two robots' steps,
 /// exported while the replay service runs, read back by the dataset reader:
 /// every stored step, with the frames, action and events the log holds for
 /// it, one episode per robot episode; then offline training runs on it.

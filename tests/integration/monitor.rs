@@ -1,4 +1,4 @@
-//! Issue 28: the fleet's page, seen in a real browser. A router, the replay
+//! The fleet's page, seen in a real browser. A router, the replay
 //! service, a learner, two simulated robots and `hri-monitor` run as
 //! processes; Debian's headless Chromium (driven by chromedriver) opens the
 //! page and the test reads what a person would see there: every robot

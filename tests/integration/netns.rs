@@ -1,4 +1,4 @@
-//! Faults with real networks (issue 19, item 5): a robot in a network
+//! Faults with real networks: a robot in a network
 //! namespace of its own, joined to the router's host by a veth pair, as a
 //! site is joined to the centre by its link. The link goes down for 60 s,
 //! then carries 5% random packet loss (nftables in the namespace; `netem` is

@@ -1,4 +1,4 @@
-//! Issue 20: a robot joins the fleet through the robot protocol
+//! A robot joins the fleet through the robot protocol
 //! (docs/robot-protocol.md). The fake robot of `robot/python` (the
 //! package `hri-robot`, on eclipse-zenoh from PyPI, in the venv `.ci/run`
 //! installs) serves a recorded dataset to `hri-actor run --env robot`,

@@ -1,4 +1,4 @@
-//! The secure profile for real (issue 19): a router process on
+//! The secure profile for real: a router process on
 //! broker-config/secure with a test CA, certificates and passwords made by
 //! its make-certs.sh, client sessions that log in as each role, and the
 //! receiving side checked (Zenoh drops a denied put silently: the sender's
@@ -158,7 +158,7 @@ fn the_secure_router_refuses_strangers_and_confines_each_role() {
     assert_eq!(got.2, 2, "weights from an actor reached a robot, or the learner's did not");
 }
 
-/// Issue 28: the monitor reads what its page shows (here: a robot's status)
+/// The monitor reads what its page shows (here: a robot's status)
 /// and cannot put a step, weights, an acknowledgement, a status or an
 /// episode report: each is counted where it would arrive.
 #[test]
@@ -208,7 +208,7 @@ fn session_at(secrets: &Path, endpoint: &str, config: &str, user: &str) -> zenoh
     zenoh::open(config).wait().unwrap()
 }
 
-/// A site router on the secure profile (issue 19, item 1): the cafeteria's
+/// A site router on the secure profile: the cafeteria's
 /// robot connects to its site's router (TLS, mutual TLS, its password, that
 /// router's access control), which connects to the central router with
 /// mutual TLS as `site-router-cafeteria`. Every step reaches the replay
@@ -377,7 +377,7 @@ fn answering(session: &zenoh::Session, key: &str) -> (Arc<AtomicUsize>, zenoh::q
     (n, q)
 }
 
-/// Issue 20 on the secure profile: a robot's driver logs in as its own
+/// The robot protocol on the secure profile: a robot's driver logs in as its own
 /// user (`robot-SITE-ROBOT`, docs/robot-protocol.md, "Security"); its actor
 /// reaches it on the robot's own `io/act`, another robot can neither ask it
 /// nor answer in its place, and the driver can do nothing else.
@@ -488,7 +488,7 @@ fn the_python_driver_logs_in_as_its_robot_and_answers_on_the_secure_profile() {
     assert_eq!((bundle.header.gray.width, bundle.header.gray.height), (320, 240));
 }
 
-/// Issue 19's Python foreign client: eclipse-zenoh from PyPI, not our
+/// The Python foreign client: eclipse-zenoh from PyPI, not our
 /// code, attacks the secure router (tests/python/attack_secure_router.py);
 /// every attack is checked where it would arrive.
 #[test]

@@ -1,4 +1,4 @@
-//! The oracle's ceilings beside the learned figures (docs/design.md §9, issue 18):
+//! The oracle's ceilings beside the learned figures (docs/design.md §9):
 //! `hri_sim::oracle` forks the hidden world of every test-set state, so
 //! each Pnet figure has the best possible predictor's beside it, and each
 //! Qnet's greedy policy is compared, state by state, with the policy a

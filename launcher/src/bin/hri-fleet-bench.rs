@@ -1,4 +1,4 @@
-//! `hri-fleet-bench`: the fleet's transport benchmarks (issue 19, item 6),
+//! `hri-fleet-bench`: the fleet's transport benchmarks,
 //! with real router and replay-service processes, on the local profile and
 //! on the secure one, measured in one run so the figures compare as ratios.
 //!

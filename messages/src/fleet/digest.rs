@@ -1,7 +1,7 @@
 //! A digest of everything one outbox sent, for checking content, not counts.
 //!
 //! Counting steps cannot tell a stored step from a forged one under the same
-//! sequence number (issue 19 measured exactly that: 9 real steps dropped as
+//! sequence number (a test measured exactly that: 9 real steps dropped as
 //! duplicates of forged copies while the counts still matched). So both ends
 //! keep a chain over the encoded step messages in sequence order:
 //!

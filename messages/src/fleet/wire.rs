@@ -68,10 +68,10 @@ pub enum WireError {
 /// changed. Versioned per kind, a peer one schema behind keeps reading every
 /// kind that did not change: a robot of the last build still takes this
 /// build's acknowledgements and weights, and its steps are still stored.
-/// - 2: the replay's stats carry each stream's content digest (issue 19);
+/// - 2: the replay's stats carry each stream's content digest;
 /// - 3: the replay's stats count refused sample requests;
 /// - 4: the learner's episode reports carry TD error and max-Q, and robots
-///   put their status (issue 28);
+///   put their status;
 /// - 5: the episode reports carry the majority guess beside Pnet's accuracy,
 ///   the greedy actions' shares and whether the phase is the run's last.
 pub fn schema_of(kind: MessageKind) -> u16 {

@@ -1,4 +1,4 @@
-"""The robot side of the hri-fleet (issue 20; docs/robot-protocol.md).
+"""The robot side of the hri-fleet (docs/robot-protocol.md).
 
 - `hri_robot.protocol`: the command and the frame bundle, in numpy;
 - `hri_robot.robot`: the `Robot` a driver drives, shaped like NAOqi's

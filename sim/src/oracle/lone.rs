@@ -1,5 +1,5 @@
 //! The states in which one person alone counts for the label and stands
-//! beyond arm's reach and the near zone (issue 26): whether they are free
+//! beyond arm's reach and the near zone: whether they are free
 //! and not looking (H), free and looking (LTH) or busy (W) is all the label
 //! says of them, so this split tells which cue a predictor must read there
 //! to say H: their gaze, what they do, or both.

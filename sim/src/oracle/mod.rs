@@ -1,4 +1,4 @@
-//! The oracle (docs/design.md §8, issue 18): what a perfect predictor could know of
+//! The oracle (docs/design.md §8): what a perfect predictor could know of
 //! the simulated place. For each state of a random-policy run it forks the
 //! hidden world many times per action, with fresh random streams, and runs
 //! the step without rendering. From the forks:

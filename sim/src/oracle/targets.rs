@@ -12,8 +12,8 @@
 //! - Predictability at least the paper's Pnet reached from frames (Table 1):
 //!   a world in which a net learned that much is at least that predictable.
 //! - Events that stay informative: eye contact following the evaluator's
-//!   action (LTH, H, HS) at least twice as often as it follows W. (Issue 18
-//!   also asked the majority guess of all three to be 0.25 below the best
+//!   action (LTH, H, HS) at least twice as often as it follows W. (An earlier
+//!   target also asked the majority guess of all three to be 0.25 below the best
 //!   possible accuracy; the paper's premise gives that up, and the gap is
 //!   printed, not held: `docs/simulator.md` has the arithmetic.)
 //! - The premise (6.3) held: the policy that seeks predictable outcomes
@@ -41,7 +41,7 @@ pub const PAPER_PNET_SMILE: f64 = 0.919;
 /// Table 2: the random policy's handshake ratio, and the band around it.
 pub const PAPER_RANDOM_HANDSHAKE_RATIO: f64 = 0.170;
 pub const HANDSHAKE_RATIO_BAND: f64 = 0.04;
-/// Issue 18's floor for the best possible accuracy (all three) over the
+/// The earlier floor for the best possible accuracy (all three) over the
 /// majority guess: printed beside the targets, no longer one of them.
 pub const GAP_OVER_MAJORITY_BEFORE: f64 = 0.25;
 /// The neutral, one-decimal oracle policy's F1 (micro) against the labels, at least.
@@ -186,7 +186,7 @@ mod tests {
                 failed.push(format!("{} ({:?}, {:?}): {missed:?}", c.name, c.arrivals, c.people));
             }
         }
-        // Measured (issue 26): the most crowded of the four (drawn-1: 5.5
+        // Measured: the most crowded of the four (drawn-1: 5.5
         // parties a minute, mostly free passers-by and visitors, 6 at once)
         // misses the predictability and premise targets; docs/simulator.md
         // says why. The others meet every one.

@@ -1,4 +1,4 @@
-//! Parity of the two backends (issue 6): the same weights give the same
+//! Parity of the two backends: the same weights give the same
 //! outputs, one learning phase from the same weights and minibatch gives the
 //! same updated weights, and each backend's state loads into the other.
 //!
