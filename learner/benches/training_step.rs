@@ -107,49 +107,9 @@ fn main() {
     let batch = 25;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
 
-    // Enough distinct steps that every minibatch has fresh states and successors.
     let episode_mode = std::env::args().any(|a| a == "--episode");
     let plain_targets = std::env::args().any(|a| a == "--plain-targets");
-    let n_steps = if episode_mode { 0 } else { batch * minibatches + 1 };
-    let steps: Vec<Step> = (0..n_steps)
-        .map(|i| Step {
-            episode: 0,
-            index: i as u32,
-            state: random_state(frame_size, &mut rng),
-            action: Action::from_index(rng.random_range(0..4)).unwrap(),
-            events: Events { handshake: rng.random(), eye_contact: rng.random(), smile: rng.random() },
-            terminal: i + 1 == n_steps,
-            label: None,
-        })
-        .collect();
-    let (memory, config): (Box<dyn ReplayMemory>, TrainConfig) = if episode_mode {
-        let replays = arg("--replays", 10);
-        let minibuffer = arg("--minibuffer", 2000);
-        // The paper report's training data: 13,938 steps for 10 minibuffers of 2,000.
-        let default_memory = (replays * minibuffer) as f64 * 13_938.0 / 20_000.0;
-        let len = arg("--memory", default_memory.round() as usize);
-        let distinct = arg("--distinct-states", 1000).min(len);
-        let states = (0..distinct).map(|_| std::sync::Arc::new(random_state(frame_size, &mut rng))).collect();
-        let actions = (0..997).map(|_| Action::from_index(rng.random_range(0..4)).unwrap()).collect();
-        let config = TrainConfig {
-            frame_size,
-            replays_per_episode: replays,
-            minibuffer_size: minibuffer,
-            minibatch_size: batch,
-            ..TrainConfig::default()
-        };
-        println!("episode            {replays} minibuffers of {minibuffer} from {len} transitions ({distinct} distinct states)");
-        (Box::new(SharedFramesMemory { states, actions, len }), config)
-    } else {
-        let config = TrainConfig {
-            frame_size,
-            replays_per_episode: 1,
-            minibuffer_size: batch * minibatches,
-            minibatch_size: batch,
-            ..TrainConfig::default()
-        };
-        (Box::new(InMemoryReplay::from_steps(steps).unwrap()), config)
-    };
+    let (memory, config) = bench_memory(frame_size, batch, minibatches, episode_mode, &mut rng);
     let memory = memory.as_ref();
     let choice = BackendChoice {
         kind: arg_str("--backend", "candle").parse().unwrap_or_else(|e| panic!("{e}")),
@@ -169,27 +129,7 @@ fn main() {
     let secs = started.elapsed().as_secs_f64();
     let tps = stats.transitions as f64 / secs;
 
-    // The actor's step: both streams on one state, fused greedy action.
-    let mut q_of: Box<QOf> = match trainer.backend() {
-        AnyBackend::Candle(c) => {
-            let qnet = c.qnet().clone();
-            // The actor's own call (hri-actor's policy makes the same one).
-            Box::new(move |state| qnet.q_values_of(state).unwrap())
-        }
-        #[cfg(feature = "tch")]
-        AnyBackend::Tch(t) => Box::new(move |state| t.q_values_of(state).unwrap()),
-    };
-    let state = random_state(frame_size, &mut rng);
-    let mut lat = Vec::with_capacity(runs);
-    for i in 0..runs + 10 {
-        let t = Instant::now();
-        let (qg, qd) = q_of(&state);
-        let _a = greedy_action(GreedyMode::Fused, qg, qd, &mut rng);
-        if i >= 10 {
-            lat.push(t.elapsed().as_secs_f64() * 1000.0);
-        }
-    }
-    lat.sort_by(f64::total_cmp);
+    let lat = inference_latencies(&trainer, frame_size, runs, &mut rng);
     let pct = |p: f64| lat[((lat.len() as f64 - 1.0) * p).round() as usize];
 
     let name = trainer.backend().name();
@@ -210,4 +150,87 @@ fn main() {
     print!("{}", trainer.last_profile().table());
     println!("inference (fused)  p50 {:.2} ms, p99 {:.2} ms over {runs} runs", pct(0.5), pct(0.99));
     println!("peak RSS           {:.0} MiB", peak_rss_mib());
+}
+
+/// The replay memory and settings of one run: random steps for `minibatches`
+/// fresh minibatches, or (`--episode`) a paper-sized episode over shared frames.
+fn bench_memory(
+    frame_size: usize,
+    batch: usize,
+    minibatches: usize,
+    episode_mode: bool,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> (Box<dyn ReplayMemory>, TrainConfig) {
+    // Enough distinct steps that every minibatch has fresh states and successors.
+    let n_steps = if episode_mode { 0 } else { batch * minibatches + 1 };
+    let steps: Vec<Step> = (0..n_steps)
+        .map(|i| Step {
+            episode: 0,
+            index: i as u32,
+            state: random_state(frame_size, rng),
+            action: Action::from_index(rng.random_range(0..4)).unwrap(),
+            events: Events { handshake: rng.random(), eye_contact: rng.random(), smile: rng.random() },
+            terminal: i + 1 == n_steps,
+            label: None,
+        })
+        .collect();
+    if episode_mode {
+        let replays = arg("--replays", 10);
+        let minibuffer = arg("--minibuffer", 2000);
+        // The paper report's training data: 13,938 steps for 10 minibuffers of 2,000.
+        let default_memory = (replays * minibuffer) as f64 * 13_938.0 / 20_000.0;
+        let len = arg("--memory", default_memory.round() as usize);
+        let distinct = arg("--distinct-states", 1000).min(len);
+        let states = (0..distinct).map(|_| std::sync::Arc::new(random_state(frame_size, rng))).collect();
+        let actions = (0..997).map(|_| Action::from_index(rng.random_range(0..4)).unwrap()).collect();
+        let config = TrainConfig {
+            frame_size,
+            replays_per_episode: replays,
+            minibuffer_size: minibuffer,
+            minibatch_size: batch,
+            ..TrainConfig::default()
+        };
+        println!("episode            {replays} minibuffers of {minibuffer} from {len} transitions ({distinct} distinct states)");
+        (Box::new(SharedFramesMemory { states, actions, len }), config)
+    } else {
+        let config = TrainConfig {
+            frame_size,
+            replays_per_episode: 1,
+            minibuffer_size: batch * minibatches,
+            minibatch_size: batch,
+            ..TrainConfig::default()
+        };
+        (Box::new(InMemoryReplay::from_steps(steps).unwrap()), config)
+    }
+}
+
+/// The actor's step, timed: both streams on one state, fused greedy action;
+/// `runs` latencies in ms after 10 warm-up runs, sorted.
+fn inference_latencies(
+    trainer: &Trainer<AnyBackend>,
+    frame_size: usize,
+    runs: usize,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Vec<f64> {
+    let mut q_of: Box<QOf<'_>> = match trainer.backend() {
+        AnyBackend::Candle(c) => {
+            let qnet = c.qnet().clone();
+            // The actor's own call (hri-actor's policy makes the same one).
+            Box::new(move |state| qnet.q_values_of(state).unwrap())
+        }
+        #[cfg(feature = "tch")]
+        AnyBackend::Tch(t) => Box::new(move |state| t.q_values_of(state).unwrap()),
+    };
+    let state = random_state(frame_size, rng);
+    let mut lat = Vec::with_capacity(runs);
+    for i in 0..runs + 10 {
+        let t = Instant::now();
+        let (qg, qd) = q_of(&state);
+        let _a = greedy_action(GreedyMode::Fused, qg, qd, rng);
+        if i >= 10 {
+            lat.push(t.elapsed().as_secs_f64() * 1000.0);
+        }
+    }
+    lat.sort_by(f64::total_cmp);
+    lat
 }
