@@ -237,28 +237,14 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     let session = zenoh::open(config).wait().map_err(zerr)?;
     let _alive = session.liveliness().declare_token(alive_key("learner", &run.shard)).wait().map_err(zerr)?;
     let latest: Latest = Arc::new(Mutex::new(None));
-    let answer = latest.clone();
-    let _latest_q = session
-        .declare_queryable(QNET_LATEST)
-        .callback(move |query| {
-            if let Some(m) = answer.lock().expect("latest lock").clone() {
-                let reply = query.reply(QNET_LATEST, m.bytes);
-                let _ = match m.signature {
-                    Some(sig) => reply.attachment(sig).wait(),
-                    None => reply.wait(),
-                };
-            }
-        })
-        .wait()
-        .map_err(zerr)?;
+    let _latest_q = answer_latest(&session, latest.clone())?;
     let replay = RemoteReplay::new(session.clone(), &run.shard, run.query_timeout);
     let (mut trainer, mut history, resumed_from) = start_trainer(&run.out, &run.config, run.resume, &run.backend)?;
-    let frame_size = run.config.frame_size;
+    let publisher =
+        Publisher { session: &session, latest: &latest, signer: &run.signer, frame_size: run.config.frame_size };
     let mut checkpoint = None;
     if let (Some(done), Some(dir)) = (resumed_from, crate::checkpoint::latest_dir(&run.out)?) {
-        let m = sign(&run.signer, weights_message(&dir, QNET_FILE, "qnet", done, frame_size, 0)?);
-        *latest.lock().expect("latest lock") = Some(m.clone());
-        publish_signed(&session, QNET, m)?;
+        publisher.qnet(&dir, done, 0)?;
         info!(version = done, "published the resumed weights");
     }
     let mut last_total = match replay.stats()? {
@@ -267,46 +253,7 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     };
     let mut replayed: u64 = history.iter().map(|h| h.transitions).sum();
     while trainer.progress().episodes_done < run.episodes {
-        // Wait until the mode allows the next learning phase.
-        let waited = Instant::now();
-        let mut last_line = Instant::now() - Duration::from_secs(60);
-        let stats = loop {
-            if let Some(s) = replay.stats()? {
-                let total = s.total_stored();
-                let enough = s.sampleable >= run.config.minibatch_size as u64;
-                let (ready, why) = match run.mode {
-                    LiveMode::Episodic { episode_steps } => {
-                        let new = total.saturating_sub(last_total);
-                        (new >= episode_steps, format!("{new} of {episode_steps} new steps"))
-                    }
-                    LiveMode::Continuous { samples_per_insert, .. } => {
-                        let planned = run.config.replays_per_episode as u64
-                            * (run.config.minibuffer_size as u64).min(s.sampleable);
-                        let allowed = (samples_per_insert * total as f64) as u64;
-                        (
-                            replayed + planned <= allowed,
-                            format!("{} replayed + {planned} planned, {allowed} allowed by {total} steps", replayed),
-                        )
-                    }
-                };
-                if ready && enough {
-                    break s;
-                }
-                if last_line.elapsed() >= Duration::from_secs(5) {
-                    info!(
-                        progress = why,
-                        robots = s.robots.len(),
-                        waited_s = waited.elapsed().as_secs(),
-                        "waiting for the fleet's steps"
-                    );
-                    last_line = Instant::now();
-                }
-            } else if last_line.elapsed() >= Duration::from_secs(5) {
-                warn!(shard = %run.shard, "the replay service does not answer");
-                last_line = Instant::now();
-            }
-            std::thread::sleep(Duration::from_millis(500));
-        };
+        let stats = wait_for_fleet(run, &replay, last_total, replayed)?;
         let fleet_steps = stats.total_stored();
         last_total = fleet_steps;
         let episode = trainer.learning_phase(&replay)?;
@@ -315,37 +262,12 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
         let dir = save_progress(&run.out, &trainer, &run.config, &history)?;
         let version = trainer.progress().episodes_done;
         checkpoint = Some(dir.clone());
-        let publish_now = match run.mode {
-            LiveMode::Episodic { .. } => true,
-            LiveMode::Continuous { publish_every, .. } => {
-                version % publish_every.max(1) == 0 || version >= run.episodes
-            }
-        };
-        if !publish_now {
+        if !publishes_after(run, version) {
             continue;
         }
-        let qnet = sign(&run.signer, weights_message(&dir, QNET_FILE, "qnet", version, frame_size, fleet_steps)?);
-        *latest.lock().expect("latest lock") = Some(qnet.clone());
-        publish_signed(&session, QNET, qnet)?;
-        let pnet = weights_message(&dir, PNET_FILE, "pnet", version, frame_size, fleet_steps)?;
-        publish_signed(&session, PNET, sign(&run.signer, pnet))?;
-        let report = EpisodeReport {
-            version,
-            transitions: episode.transitions,
-            pnet_loss: episode.pnet_loss,
-            pnet_accuracy: episode.pnet_accuracy_all,
-            pnet_majority: episode.pnet_majority_all,
-            mean_reward: episode.mean_reward,
-            greedy_shares: episode.greedy_action_counts.map(|counts| {
-                let n = counts.iter().sum::<u64>().max(1) as f32;
-                counts.map(|c| c as f32 / n)
-            }),
-            mean_abs_td_error: episode.mean_abs_td_error,
-            mean_max_q: episode.mean_max_q,
-            seconds: episode.seconds as f32,
-            replay_steps: fleet_steps,
-            last: version >= run.episodes,
-        };
+        publisher.qnet(&dir, version, fleet_steps)?;
+        publisher.pnet(&dir, version, fleet_steps)?;
+        let report = episode_report(&episode, version, fleet_steps, version >= run.episodes);
         publish(&session, LEARNER_EPISODE, report.to_bytes())?;
         info!(version, fleet_steps, checkpoint = %dir.display(), "published weights");
     }
@@ -353,4 +275,132 @@ pub fn train_live(run: &LiveRun) -> Result<LiveOutcome> {
     std::thread::sleep(Duration::from_millis(500));
     let _ = session.close().wait();
     Ok(LiveOutcome { history, resumed_from, checkpoint })
+}
+
+/// Answers `hri/v1/model/qnet/latest` with the newest Qnet in `latest`, as
+/// long as the returned queryable lives.
+fn answer_latest(session: &zenoh::Session, latest: Latest) -> Result<zenoh::query::Queryable<()>> {
+    session
+        .declare_queryable(QNET_LATEST)
+        .callback(move |query| {
+            if let Some(m) = latest.lock().expect("latest lock").clone() {
+                let reply = query.reply(QNET_LATEST, m.bytes);
+                let _ = match m.signature {
+                    Some(sig) => reply.attachment(sig).wait(),
+                    None => reply.wait(),
+                };
+            }
+        })
+        .wait()
+        .map_err(zerr)
+}
+
+/// Publishes the weights of a checkpoint, signed, and keeps the newest Qnet
+/// for `latest` queries.
+struct Publisher<'a> {
+    session: &'a zenoh::Session,
+    latest: &'a Latest,
+    signer: &'a Option<Arc<WeightsSigner>>,
+    frame_size: usize,
+}
+
+impl Publisher<'_> {
+    /// The weights message of `net` from the checkpoint `dir`'s `file`, signed.
+    fn signed(&self, dir: &Path, file: &str, net: &str, version: u64, fleet_steps: u64) -> Result<Signed> {
+        Ok(sign(self.signer, weights_message(dir, file, net, version, self.frame_size, fleet_steps)?))
+    }
+
+    /// Publishes the checkpoint's Qnet as `version`, the newest for `latest` queries too.
+    fn qnet(&self, dir: &Path, version: u64, fleet_steps: u64) -> Result<()> {
+        let qnet = self.signed(dir, QNET_FILE, "qnet", version, fleet_steps)?;
+        *self.latest.lock().expect("latest lock") = Some(qnet.clone());
+        publish_signed(self.session, QNET, qnet)
+    }
+
+    /// Publishes the checkpoint's Pnet as `version`.
+    fn pnet(&self, dir: &Path, version: u64, fleet_steps: u64) -> Result<()> {
+        publish_signed(self.session, PNET, self.signed(dir, PNET_FILE, "pnet", version, fleet_steps)?)
+    }
+}
+
+/// Waits until the mode allows the next learning phase and the replay
+/// service holds a minibatch; returns its stats then. `last_total` is the
+/// fleet's steps at the last phase, `replayed` the transitions replayed so far.
+fn wait_for_fleet(run: &LiveRun, replay: &RemoteReplay, last_total: u64, replayed: u64) -> Result<ReplayStats> {
+    let waited = Instant::now();
+    let mut last_line = Instant::now() - Duration::from_secs(60);
+    loop {
+        if let Some(s) = replay.stats()? {
+            let enough = s.sampleable >= run.config.minibatch_size as u64;
+            let (ready, why) = readiness(run, &s, last_total, replayed);
+            if ready && enough {
+                return Ok(s);
+            }
+            if last_line.elapsed() >= Duration::from_secs(5) {
+                info!(
+                    progress = why,
+                    robots = s.robots.len(),
+                    waited_s = waited.elapsed().as_secs(),
+                    "waiting for the fleet's steps"
+                );
+                last_line = Instant::now();
+            }
+        } else if last_line.elapsed() >= Duration::from_secs(5) {
+            warn!(shard = %run.shard, "the replay service does not answer");
+            last_line = Instant::now();
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
+/// Whether the mode allows the next learning phase with the replay service
+/// at `s`, and the progress towards it in words.
+fn readiness(run: &LiveRun, s: &ReplayStats, last_total: u64, replayed: u64) -> (bool, String) {
+    let total = s.total_stored();
+    match run.mode {
+        LiveMode::Episodic { episode_steps } => {
+            let new = total.saturating_sub(last_total);
+            (new >= episode_steps, format!("{new} of {episode_steps} new steps"))
+        }
+        LiveMode::Continuous { samples_per_insert, .. } => {
+            let planned = run.config.replays_per_episode as u64 * (run.config.minibuffer_size as u64).min(s.sampleable);
+            let allowed = (samples_per_insert * total as f64) as u64;
+            (
+                replayed + planned <= allowed,
+                format!("{} replayed + {planned} planned, {allowed} allowed by {total} steps", replayed),
+            )
+        }
+    }
+}
+
+/// Whether the weights are published after the learning phase that made `version`.
+fn publishes_after(run: &LiveRun, version: u64) -> bool {
+    match run.mode {
+        LiveMode::Episodic { .. } => true,
+        LiveMode::Continuous { publish_every, .. } => {
+            version.is_multiple_of(publish_every.max(1)) || version >= run.episodes
+        }
+    }
+}
+
+/// The report of the learning phase `episode` that made `version`, with the
+/// fleet's steps stored before it; `last` says it is the run's last phase.
+fn episode_report(episode: &EpisodeStats, version: u64, fleet_steps: u64, last: bool) -> EpisodeReport {
+    EpisodeReport {
+        version,
+        transitions: episode.transitions,
+        pnet_loss: episode.pnet_loss,
+        pnet_accuracy: episode.pnet_accuracy_all,
+        pnet_majority: episode.pnet_majority_all,
+        mean_reward: episode.mean_reward,
+        greedy_shares: episode.greedy_action_counts.map(|counts| {
+            let n = counts.iter().sum::<u64>().max(1) as f32;
+            counts.map(|c| c as f32 / n)
+        }),
+        mean_abs_td_error: episode.mean_abs_td_error,
+        mean_max_q: episode.mean_max_q,
+        seconds: episode.seconds as f32,
+        replay_steps: fleet_steps,
+        last,
+    }
 }

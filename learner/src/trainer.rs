@@ -36,6 +36,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::borrow::Cow;
+use std::collections::VecDeque;
 use std::time::Instant;
 use tracing::{debug, info, info_span};
 
@@ -175,67 +176,34 @@ impl<B: LearnerBackend> Trainer<B> {
         let started = Instant::now();
         let mut profile = EpisodeProfile::default();
         let mut rng = episode_rng(self.config.seed, episode);
-        let (replays_n, minibuffer, minibatch) =
-            (self.config.replays_per_episode, self.config.minibuffer_size, self.config.minibatch_size);
-        let draw = |rng: &mut ChaCha8Rng| -> Result<(Vec<Transition>, Vec<Vec<usize>>)> {
-            let buffer = memory.sample_minibuffer(minibuffer, rng)?;
-            let plan = minibatch_plan(buffer.len(), minibatch, rng);
-            Ok((buffer, plan))
-        };
+        let replays_n = self.config.replays_per_episode;
         // Replaying a tape, every minibuffer is drawn first (the same draws in
         // the same order) so the tape is checked against the whole episode
         // before anything is stepped. Otherwise each is drawn before its
         // replay: a remote replay's minibuffer holds its own copies of the
         // frames (2.5 GB at the paper's size), and a live fleet adds steps
         // between replays.
-        let mut drawn = std::collections::VecDeque::new();
-        let mut tape_entries = match source {
+        let (mut drawn, tape_entries) = match source {
             PnetSource::Tape(tape) => {
-                for _ in 0..replays_n {
-                    drawn.push_back(profile.time(|p| &mut p.sample_s, || draw(&mut rng))?);
-                }
-                let plan: Vec<Vec<&Transition>> = drawn
-                    .iter()
-                    .flat_map(|(buffer, plan)| plan.iter().map(|c| c.iter().map(|&i| &buffer[i]).collect()))
-                    .collect();
-                tape.check_plan(&plan)?;
-                Some(tape.minibatches.iter())
+                let drawn = draw_checked_against(tape, memory, &self.config, &mut rng, &mut profile)?;
+                (drawn, Some(tape.minibatches.iter()))
             }
-            PnetSource::Own { .. } => None,
+            PnetSource::Own { .. } => (VecDeque::new(), None),
         };
-        let mut recording = match source {
-            PnetSource::Own { record: true } => Some(PnetTape::new(
-                &self.backend.numerics(),
-                pnet_settings(&self.config).expect("checked by learning_phase_recording"),
-                episode,
-                fingerprint(&self.backend.export_state()?.pnet),
-            )),
-            _ => None,
+        let recording = self.new_recording(&source, episode)?;
+        let mut state = PhaseState {
+            acc: StatsAccumulator::default(),
+            targets: TargetCache::new(),
+            profile,
+            recording,
+            tape_entries,
         };
-        let mut acc = StatsAccumulator::default();
-        let mut targets = TargetCache::new();
         for replay in 1..=replays_n {
             let (buffer, plan) = match drawn.pop_front() {
                 Some(ready) => ready,
-                None => profile.time(|p| &mut p.sample_s, || draw(&mut rng))?,
+                None => draw_minibuffer(memory, &self.config, &mut rng, &mut state.profile)?,
             };
-            if !self.plain_targets {
-                let all: Vec<&Transition> = buffer.iter().collect();
-                profile.time(|p| &mut p.targets_s, || targets.fill(&self.backend, &all))?;
-            }
-            for chunk in &plan {
-                let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
-                if self.plain_targets {
-                    targets.forget();
-                    profile.time(|p| &mut p.targets_s, || targets.fill(&self.backend, &batch))?;
-                }
-                let taped = tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
-                let work = Minibatch { batch: &batch, targets: &targets, taped, record: recording.is_some() };
-                let recorded = self.minibatch_update(work, &mut acc, &mut profile)?;
-                if let (Some(tape), Some(entry)) = (recording.as_mut(), recorded) {
-                    tape.minibatches.push(entry);
-                }
-            }
+            self.replay_minibuffer(&buffer, &plan, &mut state)?;
             info!(
                 replay,
                 of = replays_n,
@@ -244,6 +212,61 @@ impl<B: LearnerBackend> Trainer<B> {
                 "replay done"
             );
         }
+        self.finish_phase(episode, started, state)
+    }
+
+    /// The tape a recording phase keeps, begun with Pnet's weights now (None
+    /// unless `source` asks to record).
+    fn new_recording(&self, source: &PnetSource<'_>, episode: u64) -> Result<Option<PnetTape>> {
+        Ok(match source {
+            PnetSource::Own { record: true } => Some(PnetTape::new(
+                &self.backend.numerics(),
+                pnet_settings(&self.config).expect("checked by learning_phase_recording"),
+                episode,
+                fingerprint(&self.backend.export_state()?.pnet),
+            )),
+            _ => None,
+        })
+    }
+
+    /// One replay of Algorithm 1 (lines 16-22): the minibuffer's target values,
+    /// then one update per minibatch of `plan`.
+    fn replay_minibuffer(
+        &mut self,
+        buffer: &[Transition],
+        plan: &[Vec<usize>],
+        state: &mut PhaseState<'_>,
+    ) -> Result<()> {
+        if !self.plain_targets {
+            let all: Vec<&Transition> = buffer.iter().collect();
+            state.profile.time(|p| &mut p.targets_s, || state.targets.fill(&self.backend, &all))?;
+        }
+        for chunk in plan {
+            let batch: Vec<&Transition> = chunk.iter().map(|&i| &buffer[i]).collect();
+            if self.plain_targets {
+                state.targets.forget();
+                state.profile.time(|p| &mut p.targets_s, || state.targets.fill(&self.backend, &batch))?;
+            }
+            let taped = state.tape_entries.as_mut().map(|t| t.next().expect("checked by check_plan"));
+            let work = Minibatch { batch: &batch, targets: &state.targets, taped, record: state.recording.is_some() };
+            let recorded = self.minibatch_update(work, &mut state.acc, &mut state.profile)?;
+            if let (Some(tape), Some(entry)) = (state.recording.as_mut(), recorded) {
+                tape.minibatches.push(entry);
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes the learning phase of `episode`, begun at `started`: syncs the
+    /// target nets when due, completes the tape, counts the episode done and
+    /// returns its statistics.
+    fn finish_phase(
+        &mut self,
+        episode: u64,
+        started: Instant,
+        state: PhaseState<'_>,
+    ) -> Result<(EpisodeStats, Option<PnetTape>)> {
+        let PhaseState { acc, targets, mut profile, mut recording, .. } = state;
         if episode.is_multiple_of(self.config.target_sync_every) {
             self.backend.sync_target()?;
             debug!("target nets synced");
@@ -334,6 +357,57 @@ impl<B: LearnerBackend> Trainer<B> {
         self.progress.transitions_done += batch.len() as u64;
         Ok(recorded)
     }
+}
+
+/// A minibuffer and its shuffled walk in minibatches ([`minibatch_plan`]).
+type Drawn = (Vec<Transition>, Vec<Vec<usize>>);
+
+/// Draws one minibuffer from `memory` and its minibatch plan, timed as sampling.
+fn draw_minibuffer<R: ReplayMemory + ?Sized>(
+    memory: &R,
+    config: &TrainConfig,
+    rng: &mut ChaCha8Rng,
+    profile: &mut EpisodeProfile,
+) -> Result<Drawn> {
+    profile.time(
+        |p| &mut p.sample_s,
+        || {
+            let buffer = memory.sample_minibuffer(config.minibuffer_size, rng)?;
+            let plan = minibatch_plan(buffer.len(), config.minibatch_size, rng);
+            Ok((buffer, plan))
+        },
+    )
+}
+
+/// Draws every minibuffer of the episode, in order, and checks `tape`
+/// against their minibatches before anything is stepped.
+fn draw_checked_against<R: ReplayMemory + ?Sized>(
+    tape: &PnetTape,
+    memory: &R,
+    config: &TrainConfig,
+    rng: &mut ChaCha8Rng,
+    profile: &mut EpisodeProfile,
+) -> Result<VecDeque<Drawn>> {
+    let mut drawn = VecDeque::new();
+    for _ in 0..config.replays_per_episode {
+        drawn.push_back(draw_minibuffer(memory, config, rng, profile)?);
+    }
+    let plan: Vec<Vec<&Transition>> =
+        drawn.iter().flat_map(|(buffer, plan)| plan.iter().map(|c| c.iter().map(|&i| &buffer[i]).collect())).collect();
+    tape.check_plan(&plan)?;
+    Ok(drawn)
+}
+
+/// What a learning phase gathers as it goes, replay after replay.
+struct PhaseState<'t> {
+    acc: StatsAccumulator,
+    /// The phase's target values.
+    targets: TargetCache,
+    profile: EpisodeProfile,
+    /// The tape being recorded, if any.
+    recording: Option<PnetTape>,
+    /// The replayed tape's minibatches still to come, if any.
+    tape_entries: Option<std::slice::Iter<'t, TapedMinibatch>>,
 }
 
 /// One minibatch's work for [`Trainer::minibatch_update`].

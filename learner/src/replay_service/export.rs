@@ -92,88 +92,81 @@ struct Entry {
     step: u32,
 }
 
+/// The records an export takes, gathered as the log is scanned.
+#[derive(Default)]
+struct Selection {
+    /// (robot, outbox, episode) of each group, in the order the log first holds them.
+    groups: Vec<(RobotId, u64, u32)>,
+    group_of: HashMap<(RobotId, u64, u32), usize>,
+    /// (group, step) of every entry taken.
+    seen: HashSet<(usize, u32)>,
+    entries: Vec<Entry>,
+    /// The first selected record's frame size (None: none selected).
+    frame_size: Option<u32>,
+    /// Records of the sites and robots asked for, in the record range or not.
+    selected: u64,
+    /// Records in the log per robot (`site/robot`).
+    robots_in_log: BTreeMap<String, u64>,
+}
+
+impl Selection {
+    /// Takes the record `bytes` at `at` if `filter` selects it, counting in
+    /// `summary` what is left out.
+    fn take(&mut self, at: RecordAt, bytes: &[u8], filter: &ExportFilter, summary: &mut ExportSummary) {
+        let Ok(m) = StepMessage::from_bytes(bytes) else {
+            summary.unreadable += 1;
+            return;
+        };
+        *self.robots_in_log.entry(m.robot.to_string()).or_default() += 1;
+        if !filter.takes(&m.robot) {
+            return;
+        }
+        let position = self.selected;
+        self.selected += 1;
+        if !filter.in_range(position) {
+            return;
+        }
+        let size = *self.frame_size.get_or_insert(m.state.frame_size);
+        if m.state.frame_size != size {
+            summary.other_frame_size += 1;
+            return;
+        }
+        let key = (m.robot.clone(), m.outbox, m.episode);
+        let groups = &mut self.groups;
+        let group = *self.group_of.entry(key.clone()).or_insert_with(|| {
+            groups.push(key);
+            groups.len() - 1
+        });
+        if !self.seen.insert((group, m.step)) {
+            summary.duplicates += 1;
+            return;
+        }
+        self.entries.push(Entry { at, group, step: m.step });
+    }
+}
+
 /// Exports the log in `log_dir` into the new dataset folder `out`;
 /// `progress(done, total)` sees every written step.
 pub fn export(
     log_dir: &Path,
     out: &Path,
     filter: &ExportFilter,
-    mut progress: impl FnMut(u64, u64),
+    progress: impl FnMut(u64, u64),
 ) -> Result<ExportSummary> {
-    if let Some((from, Some(to))) = filter.records {
-        if from >= to {
-            return Err(LearnerError::Config(format!(
-                "the record range {from}..{to} is empty: give FROM..TO with FROM < TO, or FROM.."
-            )));
-        }
-    }
-    // Refused before the log is read: a dataset is never overwritten or mixed into.
-    let taken = out.exists() && (!out.is_dir() || std::fs::read_dir(out).map_or(true, |mut d| d.next().is_some()));
-    if taken {
-        return Err(LearnerError::Config(format!(
-            "{} exists and is not an empty folder: give a new --out (an export never writes over a dataset)",
-            out.display()
-        )));
-    }
+    check_request(out, filter)?;
     let snapshot = LogSnapshot::open(log_dir)?;
     let mut summary = ExportSummary::default();
-    // (robot, outbox, episode) of each group, in the order the log first holds them.
-    let mut groups: Vec<(RobotId, u64, u32)> = Vec::new();
-    let mut group_of: HashMap<(RobotId, u64, u32), usize> = HashMap::new();
-    let mut seen: HashSet<(usize, u32)> = HashSet::new();
-    let mut entries = Vec::new();
-    let mut frame_size = None;
-    let mut selected = 0u64;
-    let mut robots_in_log: BTreeMap<String, u64> = BTreeMap::new();
-    summary.scanned = snapshot.scan(|at, bytes| {
-        let Ok(m) = StepMessage::from_bytes(bytes) else {
-            summary.unreadable += 1;
-            return;
-        };
-        *robots_in_log.entry(m.robot.to_string()).or_default() += 1;
-        if !filter.takes(&m.robot) {
-            return;
-        }
-        let position = selected;
-        selected += 1;
-        if !filter.in_range(position) {
-            return;
-        }
-        let size = *frame_size.get_or_insert(m.state.frame_size);
-        if m.state.frame_size != size {
-            summary.other_frame_size += 1;
-            return;
-        }
-        let key = (m.robot.clone(), m.outbox, m.episode);
-        let group = *group_of.entry(key.clone()).or_insert_with(|| {
-            groups.push(key);
-            groups.len() - 1
-        });
-        if !seen.insert((group, m.step)) {
-            summary.duplicates += 1;
-            return;
-        }
-        entries.push(Entry { at, group, step: m.step });
-    })?;
-    let Some(frame_size) = frame_size else {
-        let held = if robots_in_log.is_empty() {
-            "none".to_string()
-        } else {
-            robots_in_log.iter().map(|(r, n)| format!("{r} ({n})")).collect::<Vec<_>>().join(", ")
-        };
-        return Err(LearnerError::Config(format!(
-            "nothing to export from {}: the log holds {} steps, of robots {held}; the sites and robots asked for ({}) take {selected} of them, none in the record range",
-            log_dir.display(),
-            summary.scanned,
-            filter.describe(),
-        )));
+    let mut selection = Selection::default();
+    summary.scanned = snapshot.scan(|at, bytes| selection.take(at, bytes, filter, &mut summary))?;
+    let Some(frame_size) = selection.frame_size else {
+        return Err(nothing_to_export(log_dir, filter, &selection, summary.scanned));
     };
     // The dataset's order: episode by episode, each by step index.
-    entries.sort_by_key(|e| (e.group, e.step));
+    selection.entries.sort_by_key(|e| (e.group, e.step));
     let description = format!(
         "exported by hri-replay export from the replay log {} ({} of its {} steps; {}); {SOURCES_FILE} names each episode's robot",
         log_dir.display(),
-        entries.len(),
+        selection.entries.len(),
         summary.scanned,
         filter.describe(),
     );
@@ -183,24 +176,8 @@ pub fn export(
         std::fs::remove_dir_all(&staging).map_err(|source| LearnerError::Io { path: staging.clone(), source })?;
     }
     let mut writer = DatasetWriter::create(&staging, frame_size as usize, &description)?;
-    let mut per_group: Vec<(u64, u32, u32)> = vec![(0, u32::MAX, 0); groups.len()];
-    let total = entries.len() as u64;
-    for (i, e) in entries.iter().enumerate() {
-        let m = StepMessage::from_bytes(&snapshot.read_at(e.at)?)?;
-        *summary.by_robot.entry(m.robot.to_string()).or_default() += 1;
-        let mut step = m.into_step();
-        step.episode = e.group as u32;
-        writer.write_step(&step)?;
-        let g = &mut per_group[e.group];
-        *g = (g.0 + 1, g.1.min(e.step), g.2.max(e.step));
-        progress(i as u64 + 1, total);
-    }
-    let mut sources = String::from("episode,site,robot,outbox,robot_episode,steps,first_step,last_step\n");
-    for (k, ((robot, outbox, episode), (steps, first, last))) in groups.iter().zip(&per_group).enumerate() {
-        sources
-            .push_str(&format!("{k},{},{},{outbox:016x},{episode},{steps},{first},{last}\n", robot.site, robot.robot));
-    }
-    hri_common::durable::write_file(&staging.join(SOURCES_FILE), sources.as_bytes())
+    let per_group = write_steps(&snapshot, &selection, &mut writer, &mut summary, progress)?;
+    hri_common::durable::write_file(&staging.join(SOURCES_FILE), sources_csv(&selection.groups, &per_group).as_bytes())
         .map_err(|e| LearnerError::Io { path: e.path.clone(), source: e.into() })?;
     let manifest = writer.finish()?;
     if out.exists() {
@@ -210,6 +187,78 @@ pub fn export(
     summary.exported = manifest.steps as u64;
     summary.episodes = manifest.episodes;
     Ok(summary)
+}
+
+/// Refuses, before the log is read, an empty record range and an `out` that
+/// is not a new or empty folder: a dataset is never overwritten or mixed into.
+fn check_request(out: &Path, filter: &ExportFilter) -> Result<()> {
+    if let Some((from, Some(to))) = filter.records {
+        if from >= to {
+            return Err(LearnerError::Config(format!(
+                "the record range {from}..{to} is empty: give FROM..TO with FROM < TO, or FROM.."
+            )));
+        }
+    }
+    let taken = out.exists() && (!out.is_dir() || std::fs::read_dir(out).map_or(true, |mut d| d.next().is_some()));
+    if taken {
+        return Err(LearnerError::Config(format!(
+            "{} exists and is not an empty folder: give a new --out (an export never writes over a dataset)",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The error of an export that selected nothing: what the log holds and what was asked for.
+fn nothing_to_export(log_dir: &Path, filter: &ExportFilter, selection: &Selection, scanned: u64) -> LearnerError {
+    let held = if selection.robots_in_log.is_empty() {
+        "none".to_string()
+    } else {
+        selection.robots_in_log.iter().map(|(r, n)| format!("{r} ({n})")).collect::<Vec<_>>().join(", ")
+    };
+    LearnerError::Config(format!(
+        "nothing to export from {}: the log holds {} steps, of robots {held}; the sites and robots asked for ({}) take {} of them, none in the record range",
+        log_dir.display(),
+        scanned,
+        filter.describe(),
+        selection.selected,
+    ))
+}
+
+/// Writes the selected steps, in order, each as its group's dataset episode,
+/// counting them per robot in `summary`; returns each group's (steps, first
+/// step, last step).
+fn write_steps(
+    snapshot: &LogSnapshot,
+    selection: &Selection,
+    writer: &mut DatasetWriter,
+    summary: &mut ExportSummary,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<Vec<(u64, u32, u32)>> {
+    let mut per_group: Vec<(u64, u32, u32)> = vec![(0, u32::MAX, 0); selection.groups.len()];
+    let total = selection.entries.len() as u64;
+    for (i, e) in selection.entries.iter().enumerate() {
+        let m = StepMessage::from_bytes(&snapshot.read_at(e.at)?)?;
+        *summary.by_robot.entry(m.robot.to_string()).or_default() += 1;
+        let mut step = m.into_step();
+        step.episode = e.group as u32;
+        writer.write_step(&step)?;
+        let g = &mut per_group[e.group];
+        *g = (g.0 + 1, g.1.min(e.step), g.2.max(e.step));
+        progress(i as u64 + 1, total);
+    }
+    Ok(per_group)
+}
+
+/// The `sources.csv` text: each dataset episode's robot, outbox, episode of
+/// that robot and steps.
+fn sources_csv(groups: &[(RobotId, u64, u32)], per_group: &[(u64, u32, u32)]) -> String {
+    let mut sources = String::from("episode,site,robot,outbox,robot_episode,steps,first_step,last_step\n");
+    for (k, ((robot, outbox, episode), (steps, first, last))) in groups.iter().zip(per_group).enumerate() {
+        sources
+            .push_str(&format!("{k},{},{},{outbox:016x},{episode},{steps},{first},{last}\n", robot.site, robot.robot));
+    }
+    sources
 }
 
 /// Where an export into `out` is written until it is complete: beside it.

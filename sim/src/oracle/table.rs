@@ -12,6 +12,22 @@ fn f3(v: Option<f64>) -> String {
 
 /// One scene's block.
 pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
+    let mut out = predictability_lines(o);
+    out.extend(response_lines(o));
+    out.extend(wait_line(o));
+    out.extend(lone_line(o));
+    out.extend(policy_lines(o));
+    out.push(label_shares_line(o));
+    out
+}
+
+/// `n` as a percentage of `of`.
+fn percent(n: usize, of: usize) -> f64 {
+    100.0 * n as f64 / of as f64
+}
+
+/// The block's head: what can be predicted of the scene's events, overall and by label.
+fn predictability_lines(o: &SceneOracle) -> Vec<String> {
     let p = &o.predictability;
     let mut out =
         vec![format!("{}: {} random-policy states, {} forks per state and action", o.scene, o.states, o.forks)];
@@ -47,14 +63,20 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
         "  random policy's handshake ratio: {:.3} expected over all states ({seen} of {tried} in the run itself)",
         o.random_handshake_ratio
     ));
+    out
+}
+
+/// How people answer the label's own action: eye contact after it, and the
+/// handshakes of the states labelled HS by the case of the person addressed.
+fn response_lines(o: &SceneOracle) -> Vec<String> {
     let e = &o.eye_contact_after_label;
-    out.push(format!(
+    let mut out = vec![format!(
         "  eye contact in the {} states labelled LTH, H or HS: {:.3} after that action, {:.3} after W ({:.1}x)",
         e.states,
         e.after_label,
         e.after_wait,
         e.ratio()
-    ));
+    )];
     let split = &o.handshake_split;
     out.push(format!(
         "  the {} states labelled HS: handshake rate after HS {:.3}; by the case of the person HS goes to:",
@@ -66,38 +88,48 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
             "    {:<20} {:>4} states ({:>5.1}%), handshake rate {:.3}, certain either way in {}",
             r.case.name(),
             r.states,
-            100.0 * r.states as f64 / split.labelled_hs.max(1) as f64,
+            percent(r.states, split.labelled_hs.max(1)),
             r.handshake_rate,
             r.certain
         ));
     }
+    out
+}
+
+/// What the people in view do in the states labelled W (none without such states).
+fn wait_line(o: &SceneOracle) -> Option<String> {
     let waits = &o.wait_split;
-    if waits.labelled_w > 0 {
-        let rows: Vec<String> = waits
-            .rows
-            .iter()
-            .map(|r| format!("{} {:.1}%", r.name(), 100.0 * r.states as f64 / waits.labelled_w as f64))
-            .collect();
-        out.push(format!(
-            "  the {} states labelled W, by what the people in view do: {}",
-            waits.labelled_w,
-            rows.join("; ")
-        ));
+    if waits.labelled_w == 0 {
+        return None;
     }
+    let rows: Vec<String> =
+        waits.rows.iter().map(|r| format!("{} {:.1}%", r.name(), percent(r.states, waits.labelled_w))).collect();
+    Some(format!("  the {} states labelled W, by what the people in view do: {}", waits.labelled_w, rows.join("; ")))
+}
+
+/// The states in which one person counts, standing far: their cases and how
+/// much of them is known (none without such states).
+fn lone_line(o: &SceneOracle) -> Option<String> {
     let lone = &o.lone_split;
-    if lone.states > 0 {
-        let rows: Vec<String> =
-            lone.rows.iter().map(|(c, n)| format!("{} ({}) {n}", c.name(), c.label().short_name())).collect();
-        out.push(format!(
-            "  the {} states in which one person counts, standing beyond 1.5 m: {}; H in {:.0}% of them, {:.0}% with their gaze known, {:.0}% with what they do known",
-            lone.states,
-            rows.join(", "),
-            100.0 * lone.h_share(),
-            100.0 * lone.share(|c| c != LoneCase::FreeLooking),
-            100.0 * lone.share(|c| !matches!(c, LoneCase::Busy(_)))
-        ));
+    if lone.states == 0 {
+        return None;
     }
-    out.push(format!(
+    let rows: Vec<String> =
+        lone.rows.iter().map(|(c, n)| format!("{} ({}) {n}", c.name(), c.label().short_name())).collect();
+    Some(format!(
+        "  the {} states in which one person counts, standing beyond 1.5 m: {}; H in {:.0}% of them, {:.0}% with their gaze known, {:.0}% with what they do known",
+        lone.states,
+        rows.join(", "),
+        100.0 * lone.h_share(),
+        100.0 * lone.share(|c| c != LoneCase::FreeLooking),
+        100.0 * lone.share(|c| !matches!(c, LoneCase::Busy(_)))
+    ))
+}
+
+/// The table of each reward's best policy, then where the neutral one-decimal
+/// policy and the evaluators part.
+fn policy_lines(o: &SceneOracle) -> Vec<String> {
+    let mut out = vec![format!(
         "  {:<22} {:>28} | {:>6} | {:>23} | {:>5} {:>5} | {:>8}",
         "best policy of",
         "expected reward W / LTH / H / HS",
@@ -106,7 +138,7 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
         "F1",
         "macro",
         "HS ratio"
-    ));
+    )];
     for q in &o.policies {
         let v = q.mean_value.map(|v| format!("{v:+.3}")).join(" ");
         let shares = q.shares.map(|s| format!("{:.0}%", 100.0 * s)).join(" ");
@@ -132,15 +164,19 @@ pub fn scene_lines(o: &SceneOracle) -> Vec<String> {
             .collect();
         out.push(format!("  neutral, one-decimal: labelled -> chosen W LTH H HS: {}", rows.join("; ")));
     }
+    out
+}
+
+/// The share of each label among the evaluators' labels.
+fn label_shares_line(o: &SceneOracle) -> String {
     let labels: Vec<String> = Action::ALL
         .iter()
         .map(|a| {
             let n = o.labels.iter().filter(|l| *l == a).count();
-            format!("{} {:.0}%", a.short_name(), 100.0 * n as f64 / o.labels.len().max(1) as f64)
+            format!("{} {:.0}%", a.short_name(), percent(n, o.labels.len().max(1)))
         })
         .collect();
-    out.push(format!("  evaluator labels: {}", labels.join(", ")));
-    out
+    format!("  evaluator labels: {}", labels.join(", "))
 }
 
 /// The calibration table: every target, scene by scene, met or not; then

@@ -355,77 +355,25 @@ impl World {
         let now = self.time_s;
         for i in 0..self.people.len() {
             let exit = self.exit_for(i);
-            let draws: [f32; 5] = std::array::from_fn(|_| self.rng.random());
-            let (glance, smile) = (self.rng.random_range(1..=2u8), self.rng.random_range(1..=3u8));
+            let draws = SecondDraws::draw(&mut self.rng);
             let p = &mut self.people[i];
-            for t in [&mut p.attention_ticks, &mut p.glance_ticks, &mut p.smile_ticks, &mut p.hand_ticks] {
-                *t = t.saturating_sub(1);
-            }
-            if p.glance_ticks == 0 && draws[0] < model::glance_per_second(p) {
-                p.glance_ticks = glance;
-            }
-            if p.smile_ticks == 0 && draws[1] < model::smile_per_second(p) {
-                p.smile_ticks = smile;
-            }
-            p.gazing = draws[2] < model::gaze_per_second(p);
-            // Talkers take turns: each second, each speaks or listens.
-            p.speaking = draws[4] < 0.5;
-            if p.walking() {
-                p.stride_phase += 2.1 + draws[3];
-            }
-            match p.intent {
-                Intent::Passing => {
-                    p.x += p.velocity.0;
-                    p.y = (p.y + p.velocity.1).clamp(0.8, depth);
-                }
-                Intent::InFront => {}
-                Intent::Lingering if p.arrived => {
-                    if now >= p.leave_at {
-                        p.intent = Intent::Leaving;
-                        p.goal = exit;
-                    }
-                }
-                // Whoever answers the robot (a look, a handshake) stays for
-                // it, even if they then walk on.
-                Intent::Leaving if p.hand_ticks > 0 || p.attention_ticks > 0 => {}
-                Intent::Approaching | Intent::Lingering | Intent::Leaving => {
-                    let (dx, dy) = (p.goal.0 - p.x, p.goal.1 - p.y);
-                    let dist = dx.hypot(dy);
-                    if dist <= p.speed {
-                        (p.x, p.y) = p.goal;
-                        match p.intent {
-                            Intent::Approaching => {
-                                p.intent = Intent::InFront;
-                                // A party came to see the robot: its engaged members
-                                // end their conversation and turn to it; the others
-                                // keep talking (Fig. 6(c): "a discussion between two
-                                // people, standing in front of the robot").
-                                if p.activity == Activity::Talking && model::ends_conversation_in_front(p) {
-                                    p.activity = Activity::Free;
-                                }
-                            }
-                            Intent::Lingering => {
-                                p.arrived = true;
-                                if let Some((cx, _)) = p.party_centre {
-                                    // Turn to the others of the party.
-                                    p.side_sign = if cx >= p.x { 1.0 } else { -1.0 };
-                                }
-                            }
-                            _ => {}
-                        }
-                    } else {
-                        p.x += dx / dist * p.speed;
-                        p.y += dy / dist * p.speed;
-                        if p.intent != Intent::Leaving && dx.abs() > 0.05 {
-                            p.side_sign = dx.signum();
-                        }
-                    }
-                }
-            }
+            draws.express(p);
+            move_person(p, exit, now, depth);
         }
         self.people.retain(|p| {
             p.x.abs() <= half_w + 1.5 && p.y <= depth + 1.5 && !(p.intent == Intent::Leaving && (p.x, p.y) == p.goal)
         });
+        self.turn_head(goal);
+        if self.recent.len() == SECONDS_PER_STEP {
+            self.recent.remove(0);
+        }
+        let view = self.view();
+        self.recent.push(view);
+    }
+
+    /// Turns the head as `goal` says, this second (a person it follows who
+    /// has left leaves it where it is).
+    fn turn_head(&mut self, goal: HeadGoal) {
         match goal {
             HeadGoal::Hold => {}
             HeadGoal::Look(h) => self.head = h,
@@ -433,29 +381,13 @@ impl World {
                 if let Some(p) = self.people.iter().find(|p| p.id == id) {
                     let d = p.distance();
                     let pitch = match goal {
-                        // Halfway between the face and the hand: both in the
-                        // frame for anyone within reach (57 degrees of view).
-                        HeadGoal::Offer(_) => {
-                            // Rows are linear in height over distance (camera.rs), and
-                            // the frame spans the field of view in those units.
-                            let rise = |z: f32| (z - CAMERA_HEIGHT_M) / d.max(0.2);
-                            let face = rise(p.face_height());
-                            let halfway = (face + rise(model::OFFERED_HAND_HEIGHT_M)) / 2.0;
-                            // The face first: kept inside the frame, a head's height from its edge.
-                            let t = halfway.max(face - (FIELD_OF_VIEW / 2.0 - FACE_MARGIN));
-                            t.atan().clamp(HEAD_PITCH_DOWN, HEAD_PITCH_UP)
-                        }
+                        HeadGoal::Offer(_) => offer_pitch(p, d),
                         _ => pitch_towards(p.face_height(), d),
                     };
                     self.head = HeadPose { yaw: p.bearing().clamp(-HEAD_YAW_LIMIT, HEAD_YAW_LIMIT), pitch };
                 }
             }
         }
-        if self.recent.len() == SECONDS_PER_STEP {
-            self.recent.remove(0);
-        }
-        let view = self.view();
-        self.recent.push(view);
     }
 
     /// What decides a handshake offered now: the person HS would go to, in
@@ -598,6 +530,124 @@ impl World {
             }
             self.people.push(p);
         }
+    }
+}
+
+/// The head's pitch while offering the hand to `p`, `d` metres away: halfway
+/// between the face and the hand, both in the frame for anyone within reach
+/// (57 degrees of view).
+fn offer_pitch(p: &Person, d: f32) -> f32 {
+    // Rows are linear in height over distance (camera.rs), and
+    // the frame spans the field of view in those units.
+    let rise = |z: f32| (z - CAMERA_HEIGHT_M) / d.max(0.2);
+    let face = rise(p.face_height());
+    let halfway = (face + rise(model::OFFERED_HAND_HEIGHT_M)) / 2.0;
+    // The face first: kept inside the frame, a head's height from its edge.
+    let t = halfway.max(face - (FIELD_OF_VIEW / 2.0 - FACE_MARGIN));
+    t.atan().clamp(HEAD_PITCH_DOWN, HEAD_PITCH_UP)
+}
+
+/// What one person's second draws, drawn before anything of theirs changes.
+struct SecondDraws {
+    /// Uniform draws: glance, smile, gaze, stride, speaking.
+    uniform: [f32; 5],
+    /// How long a glance that starts lasts, seconds.
+    glance: u8,
+    /// How long a smile that starts lasts, seconds.
+    smile: u8,
+}
+
+impl SecondDraws {
+    /// Draws one person's second from `rng`.
+    fn draw(rng: &mut ChaCha8Rng) -> SecondDraws {
+        let uniform: [f32; 5] = std::array::from_fn(|_| rng.random());
+        let (glance, smile) = (rng.random_range(1..=2u8), rng.random_range(1..=3u8));
+        SecondDraws { uniform, glance, smile }
+    }
+
+    /// The person's face and body this second: counters count down, glances,
+    /// smiles, gaze and speech start or stop, a walker's stride moves on.
+    fn express(&self, p: &mut Person) {
+        let draws = &self.uniform;
+        for t in [&mut p.attention_ticks, &mut p.glance_ticks, &mut p.smile_ticks, &mut p.hand_ticks] {
+            *t = t.saturating_sub(1);
+        }
+        if p.glance_ticks == 0 && draws[0] < model::glance_per_second(p) {
+            p.glance_ticks = self.glance;
+        }
+        if p.smile_ticks == 0 && draws[1] < model::smile_per_second(p) {
+            p.smile_ticks = self.smile;
+        }
+        p.gazing = draws[2] < model::gaze_per_second(p);
+        // Talkers take turns: each second, each speaks or listens.
+        p.speaking = draws[4] < 0.5;
+        if p.walking() {
+            p.stride_phase += 2.1 + draws[3];
+        }
+    }
+}
+
+/// Moves `p` for one second as their intent says, at `now`; `exit` is where
+/// they walk out, `depth` the depth of the place.
+fn move_person(p: &mut Person, exit: (f32, f32), now: u64, depth: f32) {
+    match p.intent {
+        Intent::Passing => {
+            p.x += p.velocity.0;
+            p.y = (p.y + p.velocity.1).clamp(0.8, depth);
+        }
+        Intent::InFront => {}
+        Intent::Lingering if p.arrived => {
+            if now >= p.leave_at {
+                p.intent = Intent::Leaving;
+                p.goal = exit;
+            }
+        }
+        // Whoever answers the robot (a look, a handshake) stays for
+        // it, even if they then walk on.
+        Intent::Leaving if p.hand_ticks > 0 || p.attention_ticks > 0 => {}
+        Intent::Approaching | Intent::Lingering | Intent::Leaving => walk_to_goal(p),
+    }
+}
+
+/// One second's walk of `p` towards their goal, arriving there if it is
+/// within a stride.
+fn walk_to_goal(p: &mut Person) {
+    let (dx, dy) = (p.goal.0 - p.x, p.goal.1 - p.y);
+    let dist = dx.hypot(dy);
+    if dist <= p.speed {
+        (p.x, p.y) = p.goal;
+        arrive(p);
+    } else {
+        p.x += dx / dist * p.speed;
+        p.y += dy / dist * p.speed;
+        if p.intent != Intent::Leaving && dx.abs() > 0.05 {
+            p.side_sign = dx.signum();
+        }
+    }
+}
+
+/// What `p` does on reaching their goal: someone approaching now stands in
+/// front of the robot, someone lingering turns to their party.
+fn arrive(p: &mut Person) {
+    match p.intent {
+        Intent::Approaching => {
+            p.intent = Intent::InFront;
+            // A party came to see the robot: its engaged members
+            // end their conversation and turn to it; the others
+            // keep talking (Fig. 6(c): "a discussion between two
+            // people, standing in front of the robot").
+            if p.activity == Activity::Talking && model::ends_conversation_in_front(p) {
+                p.activity = Activity::Free;
+            }
+        }
+        Intent::Lingering => {
+            p.arrived = true;
+            if let Some((cx, _)) = p.party_centre {
+                // Turn to the others of the party.
+                p.side_sign = if cx >= p.x { 1.0 } else { -1.0 };
+            }
+        }
+        _ => {}
     }
 }
 
