@@ -35,6 +35,7 @@ pub enum LearnerError {
     #[error(transparent)]
     Wire(#[from] hri_common::fleet::WireError),
 
+    #[cfg(feature = "fleet")]
     #[error(transparent)]
     Session(#[from] hri_broker::SessionError),
 

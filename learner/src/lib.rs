@@ -10,17 +10,24 @@
 //! - [`bellman`]: the Bellman targets; [`stats`]: per-episode statistics;
 //! - [`pnet_tape`]: one episode of Pnet's training, replayed by models that differ only in the reward table;
 //! - [`checkpoint`]: resumable checkpoints; [`offline`]: training from a dataset folder;
-//! - [`live`]: the fleet's learner, episodic mode, over the replay service;
-//! - [`replay_service`]: the fleet's replay service (store, durable log, Zenoh front).
+//! - [`live`] (feature `fleet`): the fleet's learner over the replay service;
+//! - [`replay_service`]: the fleet's replay service (store, durable log, and
+//!   with the feature `fleet` its Zenoh front);
+//! - [`cli`] (feature `fleet`): the binaries' arguments.
+//!
+//! The feature `fleet` (on by default) brings Zenoh and tokio; the evaluation
+//! builds without it.
 //!
 //! The binary `hri-learner` (in `src/bin`) only parses arguments and calls [`offline`].
 
 pub mod backend;
 pub mod bellman;
 pub mod checkpoint;
+#[cfg(feature = "fleet")]
 pub mod cli;
 pub mod config;
 pub mod error;
+#[cfg(feature = "fleet")]
 pub mod live;
 pub mod offline;
 pub mod pnet_tape;

@@ -1,7 +1,7 @@
 //! An RGB image to draw on, clipped at its edges, and its PNG encoding.
 
 use crate::error::{io, EvalError, Result};
-use hri_sim::contact_sheet::font::{glyph_or_unknown, text_height, text_width, ADVANCE, GLYPH_WIDTH};
+use hri_sim::contact_sheet::font::{ink, text_height, text_width};
 use std::path::Path;
 
 pub type Rgb = [u8; 3];
@@ -66,30 +66,18 @@ impl Canvas {
         }
     }
 
-    /// A line `thickness` pixels wide (Bresenham, each point a square);
-    /// `dash` > 0 leaves gaps of that many steps between dashes of the same length.
+    /// A line `thickness` pixels wide (embedded-graphics' Bresenham points,
+    /// each a square); `dash` > 0 leaves gaps of that many steps between
+    /// dashes of the same length.
     pub fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), c: Rgb, thickness: i64, dash: usize) {
-        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
-        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
-        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
+        use embedded_graphics::prelude::Point;
+        use embedded_graphics::primitives::{Line, PointsIter};
         let half = thickness / 2;
-        let mut k = 0usize;
-        loop {
+        let line = Line::new(Point::new(x0 as i32, y0 as i32), Point::new(x1 as i32, y1 as i32));
+        for (k, p) in line.points().enumerate() {
             if dash == 0 || (k / dash).is_multiple_of(2) {
+                let (x, y) = (i64::from(p.x), i64::from(p.y));
                 self.fill_rect(x - half, y - half, x - half + thickness - 1, y - half + thickness - 1, c);
-            }
-            k += 1;
-            if x == x1 && y == y1 {
-                break;
-            }
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
             }
         }
     }
@@ -97,16 +85,9 @@ impl Canvas {
     /// Text with its top-left corner at (x, y), each font pixel `scale` x `scale`.
     pub fn text(&mut self, x: i64, y: i64, text: &str, scale: usize, c: Rgb) {
         let s = scale as i64;
-        for (i, ch) in text.chars().enumerate() {
-            let gx = x + (i * ADVANCE) as i64 * s;
-            for (row, mask) in glyph_or_unknown(ch).iter().enumerate() {
-                for col in 0..GLYPH_WIDTH {
-                    if mask & (0b10000 >> col) != 0 {
-                        let (px, py) = (gx + col as i64 * s, y + row as i64 * s);
-                        self.fill_rect(px, py, px + s - 1, py + s - 1, c);
-                    }
-                }
-            }
+        for (col, row) in ink(text) {
+            let (px, py) = (x + col as i64 * s, y + row as i64 * s);
+            self.fill_rect(px, py, px + s - 1, py + s - 1, c);
         }
     }
 

@@ -1,9 +1,10 @@
 //! The report's charts as RGB PNGs: a [`canvas`] with lines, boxes and the
-//! contact sheet's built-in 5x7 font, and on it grouped [`bar_chart`]s and
-//! [`line_chart`]s with axes, ticks and a legend.
+//! contact sheet's text (embedded-graphics' built-in bitmap font), and on it
+//! grouped [`bar_chart`]s and [`line_chart`]s with axes, ticks and a legend.
 //!
-//! Drawn by hand, like the contact sheet, so that the report needs no font
-//! files or plotting crate and renders the same everywhere.
+//! The charts are laid out here, not by a plotting crate: plotters draws its
+//! text through font files (or a system font), and the report's PNGs must
+//! come out the same, byte for byte, on every machine.
 
 pub mod axis;
 pub mod bar_chart;

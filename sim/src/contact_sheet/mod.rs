@@ -3,9 +3,9 @@
 //!
 //! The sheet exists so that a person can check a recorded or simulated step at a
 //! glance (does the depth agree with the gray image, does the label make sense)
-//! without any viewer that understands the dataset format. It is drawn with a
-//! built-in bitmap [`font`] so it needs no font files and renders identically
-//! everywhere.
+//! without any viewer that understands the dataset format. Its text is a
+//! bitmap [`font`] built into embedded-graphics, so it needs no font files and
+//! renders identically everywhere.
 //!
 //! Layout, top to bottom: frame numbers 1..8, the gray row, the depth row (each
 //! row labelled at the left, oldest frame left), then the caption lines. Each
@@ -23,7 +23,7 @@ const BACKGROUND: u8 = 255;
 const INK: u8 = 0;
 /// Frame border colour: mid-gray, so it shows against both black and white frames.
 const BORDER_GRAY: u8 = 128;
-/// Scale of all text: 5x7 glyphs at 1x are too small to read comfortably.
+/// Scale of all text: 6x10 glyphs at 1x are too small to read comfortably.
 const TEXT_SCALE: usize = 2;
 /// Blank space around the whole sheet.
 const MARGIN: usize = 8;
@@ -314,24 +314,27 @@ mod tests {
     fn sheet_size_follows_from_frame_size_scale_and_caption_lines() {
         let s16 = constant_state(16);
         let base = contact_sheet(&s16, &[]);
-        // Worked by hand: labels "DEPTH" 58 px + 8 gap; 8 cells of 18 px (16 + border) and 7 gaps of 4.
-        assert_eq!(base.width, 8 + (58 + 8) + (8 * 18 + 7 * 4) + 8);
-        // Margin, numbers 14 px + gap 4, two rows of 18 with a gap of 4, margin.
-        assert_eq!(base.height, 8 + 14 + 4 + (2 * 18 + 4) + 8);
+        // Worked by hand (6x10 glyphs at scale 2): labels "DEPTH" 60 px + 8 gap;
+        // 8 cells of 18 px (16 + border) and 7 gaps of 4.
+        assert_eq!(base.width, 8 + (60 + 8) + (8 * 18 + 7 * 4) + 8);
+        // Margin, numbers 20 px + gap 4, two rows of 20 (the label's height,
+        // over the framed 18) with a gap of 4, margin.
+        assert_eq!(base.height, 8 + 20 + 4 + (2 * 20 + 4) + 8);
         assert_eq!(base.pixels.len(), base.width * base.height);
 
-        // Upscaling by 4 adds 3 * 16 pixels per frame column and per row.
+        // Upscaling by 4 adds 3 * 16 pixels per frame column; a row grows from
+        // the label's 20 to the framed 66.
         let big = contact_sheet_scaled(&s16, &[], 64);
         assert_eq!(big.width - base.width, 8 * 3 * 16);
-        assert_eq!(big.height - base.height, 2 * 3 * 16);
+        assert_eq!(big.height - base.height, 2 * (66 - 20));
         // min_side below the frame size does not shrink.
         assert_eq!(contact_sheet_scaled(&s16, &[], 5), base);
 
         // Each caption line adds a line height; the first also the gap above the caption.
-        let line_h = 14 + LINE_SPACING;
+        let line_h = 20 + LINE_SPACING;
         let one = contact_sheet(&s16, &["x".to_string()]);
         let three = contact_sheet(&s16, &["a".to_string(), "bb".to_string(), "c".to_string()]);
-        assert_eq!(one.height, base.height + CAPTION_GAP + 14);
+        assert_eq!(one.height, base.height + CAPTION_GAP + 20);
         assert_eq!(three.height, one.height + 2 * line_h);
         assert_eq!(three.width, base.width, "short captions do not widen the sheet");
 
@@ -457,9 +460,9 @@ mod tests {
         let unlabelled = Step { label: None, action: Action::Wait, events: Events::default(), ..step.clone() };
         assert_eq!(step_caption(&unlabelled)[1], "action W   label -");
         assert_eq!(step_caption(&unlabelled)[2], "next step events: handshake 0  eye contact 0  smile 0");
-        // Every character of a caption has a glyph, so nothing renders as the unknown box.
+        // Every character of a caption is ASCII, so nothing renders as the replacement glyph.
         for line in step_caption(&step) {
-            assert!(line.chars().all(|c| font::glyph(c).is_some()), "{line:?}");
+            assert!(line.is_ascii(), "{line:?}");
         }
     }
 
