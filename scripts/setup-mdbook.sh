@@ -26,15 +26,8 @@ installed() {
   [ -x "$MDBOOK" ] && [ "$("$MDBOOK" --version 2>/dev/null)" = "mdbook v$VERSION" ]
 }
 
-if [ "${1:-}" = "--env" ]; then
-  installed || { echo "echo 'no $PACKAGE $VERSION in $ROOT: run bash $0 first' >&2; false"; exit 0; }
-  echo "export HRI_MDBOOK=\"$MDBOOK\""
-  exit 0
-fi
-if installed; then
-  echo "$PACKAGE $VERSION is already in $ROOT" >&2
-  exit 0
-fi
+source "$(dirname "$0")/pypi-venv.sh"
+cached_tool "export HRI_MDBOOK=\"$MDBOOK\"" "$ROOT" "$@" && exit 0
 command -v cargo >/dev/null 2>&1 || { echo "cargo is not on PATH: mdbook is built with cargo install" >&2; exit 1; }
 echo "installing $PACKAGE $VERSION from crates.io into $ROOT (cargo install, about 2 minutes)" >&2
 mkdir -p "$ROOT"
