@@ -162,8 +162,11 @@ suite "pytest (robot/python)" "$logs/pytest.txt" \
 took
 
 step "the libtorch backend's tests (feature tch): the backend module built with it, the candle/tch parity tests"
+# Without the learner's fleet side: the backend needs no Zenoh, and built
+# alone with it the learner would compile Zenoh again with other tokio
+# features (8 minutes on a fresh clone).
 suite "cargo test --features tch" "$logs/tch.txt" bash -c \
-  'eval "$(bash scripts/setup-libtorch.sh --env)" && timeout 30m cargo test -p hri-learner --features tch --locked --no-fail-fast --lib backend::'
+  'eval "$(bash scripts/setup-libtorch.sh --env)" && timeout 30m cargo test -p hri-learner --no-default-features --features tch --locked --no-fail-fast --lib backend::'
 took
 
 # --- summary -------------------------------------------------------------------------
