@@ -137,6 +137,13 @@ impl Cmdlines {
         line(&hri_monitor::cli::Cli { client: self.client("monitor.json5"), listen, frames, ..defaults() })
     }
 
+    /// `hri-sim record`: `steps` random-policy steps of `scene` into a new dataset at `out`.
+    pub fn record(&self, out: &Path, scene: &str, steps: usize, frame_size: usize, seed: u64) -> Vec<String> {
+        use hri_sim::cli::{Cli, Command};
+        let env = EnvArgs { scene: scene.into(), frame_size, seed, ..defaults() };
+        line(&Cli { command: Command::Record { out: out.to_path_buf(), steps, env, qnet: None, epsilon: 0.0 } })
+    }
+
     pub fn actor(&self, spec: &ActorSpec) -> Vec<String> {
         self.actor_with(spec, |_| {})
     }
@@ -221,6 +228,13 @@ mod tests {
 
         let monitor: hri_monitor::cli::Cli = parse("hri-monitor", &cmd.monitor("127.0.0.1:0".parse().unwrap(), true));
         assert!(monitor.frames);
+
+        let record: hri_sim::cli::Cli = parse("hri-sim", &cmd.record(Path::new("/d"), "reception", 300, 100, 99));
+        let hri_sim::cli::Command::Record { out, steps, env, qnet, .. } = record.command else { panic!("not record") };
+        assert_eq!(
+            (out.as_path(), steps, env.scene.as_str(), env.seed, qnet),
+            (Path::new("/d"), 300, "reception", 99, None)
+        );
 
         for env in [
             ActorEnv::Sim { scene: "reception".into() },

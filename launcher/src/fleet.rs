@@ -12,10 +12,10 @@
 
 use crate::clients::{actor_summary, client, monitor_client, replay_stats};
 use crate::cmdlines::{learner_args, ActorEnv, ActorSpec, Cmdlines};
-use crate::main_job::{REPLAY_FED, SITE_ROBOT};
+use crate::main_job::{robots, REPLAY_FED, SITE_ROBOT};
 use crate::monitor::start_monitor;
 use crate::processes::{wait_for_port, Binaries, Proc, ProcessError};
-use crate::report::FleetReport;
+use crate::report::{three_places, FleetReport};
 use crate::secrets::{make_secrets, SigningKeys};
 use hri_broker::acl::{actor_user, LEARNER_USER, REPLAY_USER};
 use hri_messages::fleet::keys::LEARNER_EPISODE;
@@ -74,11 +74,8 @@ pub struct BesideSpec {
 
 /// The robots of a fleet with these options, simulated ones first.
 pub fn fleet_robots(o: &FleetOptions) -> Result<Vec<RobotId>, ProcessError> {
-    let mut ids: Vec<(&str, &str)> = o.sites.iter().map(|(site, _)| (site.as_str(), SITE_ROBOT)).collect();
-    if o.replay_fed_steps > 0 {
-        ids.push(REPLAY_FED);
-    }
-    ids.into_iter().map(|(s, r)| RobotId::new(s, r).map_err(|e| ProcessError::failed("fleet", e.to_string()))).collect()
+    robots(o.sites.iter().map(|(site, _)| site.as_str()), o.replay_fed_steps > 0)
+        .map_err(|e| ProcessError::failed("fleet", e.to_string()))
 }
 
 /// Runs the fleet (see the module docs).
@@ -235,13 +232,12 @@ impl LearnerWatch {
 
 /// The line the main job prints when the learner publishes weights.
 fn progress_line(e: &EpisodeReport) -> String {
-    let three = |x: Option<f32>| x.map_or("-".to_string(), |a| format!("{a:.3}"));
     format!(
         "learner: published weights v{} after {} transitions (pnet accuracy {}, majority guess {}, mean reward {:.3}, {:.1} s; {} steps in replay)",
         e.version,
         e.transitions,
-        three(e.pnet_accuracy),
-        three(e.pnet_majority),
+        three_places(e.pnet_accuracy),
+        three_places(e.pnet_majority),
         e.mean_reward,
         e.seconds,
         e.replay_steps
@@ -275,12 +271,8 @@ fn actor_specs(bins: &Binaries, o: &FleetOptions, cmd: &Cmdlines) -> Result<Vec<
 
 /// A recording of the simulated reception (`hri-sim record`), for the replay-fed robot to play back as if live.
 fn record_replay_fed(bins: &Binaries, o: &FleetOptions, cmd: &Cmdlines) -> Result<PathBuf, ProcessError> {
-    use hri_sim::cli::{Cli, Command, EnvArgs};
     let out = o.out.join("replay-fed-source");
-    let env = EnvArgs { scene: "reception".into(), frame_size: o.frame_size, seed: 99, ..crate::argv::defaults() };
-    let record = Command::Record { out: out.clone(), steps: o.replay_fed_steps, env, qnet: None, epsilon: 0.0 };
-    let args =
-        crate::argv::argv(&Cli { command: record }).map_err(|e| ProcessError::failed("record", e.to_string()))?;
+    let args = cmd.record(&out, "reception", o.replay_fed_steps, o.frame_size, 99);
     let mut rec = cmd.start(bins, "hri-sim", "record-replay-fed", &args, None, &o.out.join("logs"))?;
     if !rec.wait_timeout(Duration::from_secs(600))?.success() {
         return Err(ProcessError::failed("record-replay-fed", rec.log_tail(10)));

@@ -1,6 +1,7 @@
 //! The main job's fleet (`hri-fleet`): its sites, defined once, and the
 //! check that the shipped secure profile's access control is this fleet's.
 
+use hri_messages::fleet::keys::BadId;
 use hri_messages::fleet::RobotId;
 
 /// (site, scene preset) of each simulated robot of the main job.
@@ -13,11 +14,16 @@ pub const SITE_ROBOT: &str = "pepper-1";
 /// The replay-fed robot's id: it plays back a recording of the simulated reception.
 pub const REPLAY_FED: (&str, &str) = ("lab", "replay-1");
 
-/// The main job's robots: one per site, then the replay-fed one (the
-/// secure profile's shipped access control is theirs).
+/// A fleet's robots: [`SITE_ROBOT`] at each of `sites`, then the
+/// replay-fed one if there is one.
+pub fn robots<'a>(sites: impl Iterator<Item = &'a str>, replay_fed: bool) -> Result<Vec<RobotId>, BadId> {
+    let ids = sites.map(|site| (site, SITE_ROBOT)).chain(replay_fed.then_some(REPLAY_FED));
+    ids.map(|(site, robot)| RobotId::new(site, robot)).collect()
+}
+
+/// The main job's robots (the secure profile's shipped access control is theirs).
 pub fn main_job_robots() -> Vec<RobotId> {
-    let ids = MAIN_JOB_SITES.iter().map(|(site, _)| (*site, SITE_ROBOT)).chain([REPLAY_FED]);
-    ids.map(|(site, robot)| RobotId::new(site, robot).expect("valid ids")).collect()
+    robots(MAIN_JOB_SITES.iter().map(|(site, _)| *site), true).expect("the main job's ids are valid")
 }
 
 /// [`MAIN_JOB_SITES`] as [`crate::FleetOptions::sites`] takes them.

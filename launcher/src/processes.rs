@@ -185,9 +185,8 @@ impl Drop for Proc {
     }
 }
 
-/// Sends `signal` to the child (SIGTERM: stop cleanly; SIGSTOP/SIGCONT:
-/// freeze and thaw, as a machine that stalls).
-pub fn signal(child: &Child, signal: Signal) -> std::io::Result<()> {
+/// Sends `signal` to the child.
+fn signal(child: &Child, signal: Signal) -> std::io::Result<()> {
     let pid = Pid::from_child(child);
     rustix::process::kill_process(pid, signal).map_err(std::io::Error::from)
 }

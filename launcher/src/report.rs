@@ -67,7 +67,6 @@ impl FleetReport {
         s.push_str(
             "episode  version  transitions  pnet acc  majority  reward  greedy W/LTH/H/HS (gray)  seconds  steps in replay\n",
         );
-        let three = |x: Option<f32>| x.map_or("-".to_string(), |a| format!("{a:.3}"));
         for e in &self.episodes {
             let greedy: Vec<String> = e.greedy_shares[0].iter().map(|g| format!("{:.0}%", 100.0 * g)).collect();
             s.push_str(&format!(
@@ -75,8 +74,8 @@ impl FleetReport {
                 e.version,
                 e.version,
                 e.transitions,
-                three(e.pnet_accuracy),
-                three(e.pnet_majority),
+                three_places(e.pnet_accuracy),
+                three_places(e.pnet_majority),
                 e.mean_reward,
                 greedy.join(" "),
                 e.seconds,
@@ -146,4 +145,9 @@ impl FleetReport {
         ));
         s
     }
+}
+
+/// A ratio to three places, or `-` where there is none (a phase without Pnet).
+pub(crate) fn three_places(x: Option<f32>) -> String {
+    x.map_or("-".to_string(), |a| format!("{a:.3}"))
 }

@@ -25,14 +25,19 @@ impl Response {
 /// The largest body read: a screenshot of the page as base64 is a few MB.
 const MAX_BODY: u64 = 64 << 20;
 
-/// One HTTP request to `url`, with `body` as JSON; any status is a response
-/// (a test reads the 4xx it expects), a connection that fails is an error.
-pub fn request(method: &str, url: &str, body: Option<&Value>) -> std::io::Result<Response> {
-    let agent: ureq::Agent = ureq::Agent::config_builder()
+/// One client for every request (it keeps their connections).
+static AGENT: std::sync::LazyLock<ureq::Agent> = std::sync::LazyLock::new(|| {
+    ureq::Agent::config_builder()
         .http_status_as_error(false)
         .timeout_global(Some(Duration::from_secs(60)))
         .build()
-        .into();
+        .into()
+});
+
+/// One HTTP request to `url`, with `body` as JSON; any status is a response
+/// (a test reads the 4xx it expects), a connection that fails is an error.
+pub fn request(method: &str, url: &str, body: Option<&Value>) -> std::io::Result<Response> {
+    let agent = &*AGENT;
     let io = |e: ureq::Error| std::io::Error::other(format!("{method} {url}: {e}"));
     let payload = body.map(|b| b.to_string());
     let mut response = match (method, payload) {

@@ -13,7 +13,7 @@ use hri_common::model::ModelError;
 use hri_common::State;
 use hri_sim::env::Environment;
 use hri_sim::policy::{Choice, Policy, QnetPolicy, RandomPolicy};
-use hri_sim::record::{run_policy, RecordError};
+use hri_sim::record::{run_policy, RecordError, RecordSummary};
 use std::future::Future;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -195,7 +195,7 @@ async fn act(
     let resends = network.drain_and_stop(drain_timeout).await?;
     shutdown_watch.abort();
     let o = outbox.lock().expect("outbox lock");
-    Ok(actor_summary(&robot, &acted, &o, resends, refused.load(Ordering::Relaxed)))
+    Ok(actor_summary(&robot, summary, &acted, &o, resends, refused.load(Ordering::Relaxed)))
 }
 
 /// The actor's tasks on the network: the weights follower, the uplink that
@@ -330,7 +330,7 @@ impl StepSink {
 
 /// What the acting loop ended with.
 struct Acted {
-    result: Result<hri_sim::record::RecordSummary, RecordError>,
+    result: Result<RecordSummary, RecordError>,
     versions: Vec<u64>,
     final_version: u64,
     seconds: f64,
@@ -356,8 +356,14 @@ fn act_until_done(
 }
 
 /// The summary line's content, from what was acted and what the outbox holds.
-fn actor_summary(robot: &RobotId, acted: &Acted, o: &Outbox, resends: u64, refused: u64) -> ActorSummary {
-    let summary = acted.result.as_ref().expect("checked by the caller");
+fn actor_summary(
+    robot: &RobotId,
+    summary: &RecordSummary,
+    acted: &Acted,
+    o: &Outbox,
+    resends: u64,
+    refused: u64,
+) -> ActorSummary {
     let taken = o.next_seq() as usize;
     ActorSummary {
         site: robot.site.clone(),

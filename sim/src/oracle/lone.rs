@@ -5,6 +5,7 @@
 //! to say H: their gaze, what they do, or both.
 
 use crate::place::evaluator::{busy_with, counts_for_label, looking, Busy};
+use crate::place::person::Placed;
 use crate::place::render::FrameView;
 use crate::place::response::NEAR_M;
 use hri_common::Action;

@@ -5,7 +5,7 @@
 //! detector), not the people's intentions.
 
 use super::camera::Camera;
-use super::person::{Facing, PersonPose};
+use super::person::{Facing, PersonPose, Placed};
 use super::render::FrameView;
 use super::response::FACE_RANGE_M;
 use hri_common::Events;

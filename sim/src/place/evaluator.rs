@@ -18,7 +18,7 @@
 
 use super::camera::Camera;
 use super::detector::face_in_frame;
-use super::person::{Activity, Facing, Intent, PersonPose};
+use super::person::{Activity, Facing, Intent, PersonPose, Placed};
 use super::render::FrameView;
 use super::response::{in_front_of_robot, zone, Zone, SENSE_RANGE_M};
 use hri_common::Action;

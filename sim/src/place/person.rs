@@ -81,20 +81,49 @@ pub struct PersonPose {
     pub look: Appearance,
 }
 
-impl PersonPose {
+/// Someone on the floor as the robot sees them: where they stand and how
+/// tall they are give their distance, bearing and face height, for the
+/// person of the hidden world and their pose in a frame alike.
+pub trait Placed {
+    /// Position on the floor, metres: x across (robot at 0, + to its right), y ahead.
+    fn floor(&self) -> (f32, f32);
+    fn look(&self) -> &Appearance;
+
     /// Distance from the robot on the floor, metres.
-    pub fn distance(&self) -> f32 {
-        self.x.hypot(self.y)
+    fn distance(&self) -> f32 {
+        let (x, y) = self.floor();
+        x.hypot(y)
     }
 
     /// Bearing from the robot's body axis, radians, + to the right.
-    pub fn bearing(&self) -> f32 {
-        self.x.atan2(self.y)
+    fn bearing(&self) -> f32 {
+        let (x, y) = self.floor();
+        x.atan2(y)
     }
 
     /// Height of the centre of the face, metres.
-    pub fn face_height(&self) -> f32 {
-        self.look.height - FACE_BELOW_TOP_M
+    fn face_height(&self) -> f32 {
+        self.look().height - FACE_BELOW_TOP_M
+    }
+}
+
+impl Placed for PersonPose {
+    fn floor(&self) -> (f32, f32) {
+        (self.x, self.y)
+    }
+
+    fn look(&self) -> &Appearance {
+        &self.look
+    }
+}
+
+impl Placed for Person {
+    fn floor(&self) -> (f32, f32) {
+        (self.x, self.y)
+    }
+
+    fn look(&self) -> &Appearance {
+        &self.look
     }
 }
 
@@ -182,18 +211,6 @@ impl Person {
             side_sign: 1.0,
             look,
         }
-    }
-
-    pub fn distance(&self) -> f32 {
-        self.x.hypot(self.y)
-    }
-
-    pub fn bearing(&self) -> f32 {
-        self.x.atan2(self.y)
-    }
-
-    pub fn face_height(&self) -> f32 {
-        self.look.height - FACE_BELOW_TOP_M
     }
 
     pub fn walking(&self) -> bool {

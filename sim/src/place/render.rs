@@ -9,7 +9,7 @@
 
 use super::background::{centimetres, depth_code, Panorama, DEPTH_NEAR_M};
 use super::camera::{Camera, HeadPose};
-use super::person::{Activity, Facing, PersonPose};
+use super::person::{Activity, Facing, PersonPose, Placed};
 use super::response::OFFERED_HAND_HEIGHT_M;
 use super::scene_config::{SceneConfig, SensorConfig};
 use rand::{Rng, SeedableRng};

@@ -9,7 +9,7 @@ use super::camera::{
     WAIT_PITCH_UP,
 };
 use super::evaluator;
-use super::person::{Activity, Appearance, Intent, Person};
+use super::person::{Activity, Appearance, Intent, Person, Placed};
 use super::render::FrameView;
 use super::response::{self as model, Role};
 use super::scene_config::SceneConfig;
