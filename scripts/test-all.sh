@@ -161,12 +161,13 @@ suite "pytest (robot/python)" "$logs/pytest.txt" \
   bash -c 'root="$PWD"; cd "$1" && timeout 5m bin/python -m pytest -q -rs -p no:cacheprovider "$root/robot/python/tests"' _ "$ROBOT_VENV"
 took
 
-step "the libtorch backend's tests (feature tch): the backend module built with it, the candle/tch parity tests"
+step "the libtorch tests (feature tch): the learner's backend module built with it, the candle/tch parity tests, the label probe's stronger reader"
 # Without the learner's fleet side: the backend needs no Zenoh, and built
 # alone with it the learner would compile Zenoh again with other tokio
-# features (8 minutes on a fresh clone).
+# features (8 minutes on a fresh clone). The evaluation takes the learner
+# without it too.
 suite "cargo test --features tch" "$logs/tch.txt" bash -c \
-  'eval "$(bash scripts/setup-libtorch.sh --env)" && timeout 30m cargo test -p hri-learner --no-default-features --features tch --locked --no-fail-fast --lib backend::'
+  'eval "$(bash scripts/setup-libtorch.sh --env)" && timeout 30m cargo test -p hri-learner -p hri-evaluation --no-default-features --features hri-learner/tch,hri-evaluation/tch --locked --no-fail-fast --lib -- backend:: reader::'
 took
 
 # --- summary -------------------------------------------------------------------------
@@ -195,7 +196,7 @@ echo
 echo "== summary ($(($(date +%s) - start)) s in all)"
 echo "Rust tests (cargo test --workspace): $rust_pass passed (of which $skips skipped, named below), $rust_fail failed, $rust_ign ignored"
 echo "robot package (pytest):              $py_pass passed, $py_fail failed, $py_skip skipped"
-echo "libtorch backend (feature tch):      $tch_pass passed, $tch_fail failed, $tch_ign ignored"
+echo "libtorch tests (feature tch):        $tch_pass passed, $tch_fail failed, $tch_ign ignored"
 echo "supply chain (cargo deny):           $deny_summary"
 echo "skipped because the machine forbids it: $((skips + py_skip))"
 sed 's/^/  - /' "$HRI_SKIP_LOG"

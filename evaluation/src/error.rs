@@ -16,6 +16,9 @@ pub enum EvalError {
     Record(#[from] hri_sim::record::RecordError),
     #[error("tensor operation failed: {0}")]
     Tensor(#[from] candle_core::Error),
+    #[cfg(feature = "tch")]
+    #[error("libtorch failed: {0}")]
+    Torch(#[from] tch::TchError),
     #[error("i/o error on \"{}\": {source}", path.display())]
     Io {
         path: PathBuf,

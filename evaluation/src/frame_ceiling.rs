@@ -18,18 +18,26 @@
 //! the paper-schedule Pnet and the frame ceiling is the optimiser and its
 //! schedule (Adam on the same data closes it) or the amount of data (it
 //! does not). A report refuses it as a frame ceiling.
+//!
+//! The net trained is the paper's Pnet unless [`CeilingSettings::reader`]
+//! names a stronger reader of the same frames ([`crate::reader`]), which a
+//! label probe uses to tell frames that do not hold a situation from a net
+//! that does not pick it up.
 
 use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
 use crate::probe_reading::{ProbeReading, PROBE_OUTPUTS};
-use crate::test_set::{score_predictions, PnetAccuracy};
+use crate::reader::{self, Reader, ReaderKind};
+use crate::test_set::{breakdowns, score_predictions, PnetAccuracy};
+pub use crate::test_set::{Breakdown, EventAccuracy};
 use hri_common::{Action, Events, State, Step, NUM_EVENTS};
-use hri_learner::backend::{AnyBackend, BackendChoice, LearnerBackend};
+use hri_learner::backend::BackendChoice;
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
 use hri_sim::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
 use hri_sim::oracle::fork_scene;
 use hri_sim::oracle::OracleSettings;
+use hri_sim::place::drawn::{drawn_places, DRAWN_PLACES_SEED};
 use hri_sim::place::SimEnvironment;
 use hri_sim::policy::RandomPolicy;
 use hri_sim::record::collect;
@@ -95,6 +103,10 @@ pub struct CeilingSettings {
     /// written before this field trained on the events.
     #[serde(default)]
     pub target: PnetTarget,
+    /// The net trained: the paper's Pnet or a stronger reader (a file
+    /// written before this field trained the paper's).
+    #[serde(default)]
+    pub reader: ReaderKind,
     /// Fresh random-policy steps per round, split evenly over the presets.
     pub round_steps: usize,
     /// Validation steps per preset (held out, recorded once).
@@ -112,6 +124,11 @@ pub struct CeilingSettings {
     pub seed: u64,
     /// Forks per state and action for the hidden oracle.
     pub oracle_forks: usize,
+    /// A label probe is also scored on this many places drawn at random
+    /// (`hri_sim::place::drawn`, the calibration test's), `test_steps`
+    /// random-policy steps each (a file written before this field: none).
+    #[serde(default)]
+    pub drawn_places: usize,
 }
 
 impl Default for CeilingSettings {
@@ -122,6 +139,7 @@ impl Default for CeilingSettings {
             adam: AdamConfig::default(),
             source: TrainingSource::Fresh,
             target: PnetTarget::Events,
+            reader: ReaderKind::Paper,
             round_steps: 1500,
             validation_steps: 200,
             test_steps: 560,
@@ -131,27 +149,9 @@ impl Default for CeilingSettings {
             data_seed: 1,
             seed: 11,
             oracle_forks: 64,
+            drawn_places: 0,
         }
     }
-}
-
-/// Accuracy of the rounded predictions: all three events right, and each (handshake, eye contact, smile).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct EventAccuracy {
-    pub all: f64,
-    pub events: [f64; NUM_EVENTS],
-}
-
-/// The accuracy on the test steps of one action, or of one label.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Breakdown {
-    pub what: String,
-    pub steps: usize,
-    pub accuracy: EventAccuracy,
-    /// The majority guess of the same steps: a part the Pnet does not read
-    /// at all scores it (None in files written before it was kept).
-    #[serde(default)]
-    pub majority: Option<EventAccuracy>,
 }
 
 /// One round of the learning curve.
@@ -203,6 +203,11 @@ pub struct FrameCeiling {
     /// read where few people are in view and not where many are.
     #[serde(default)]
     pub probe_reading_by_place: Vec<(String, ProbeReading)>,
+    /// The same on places drawn at random inside the presets' ranges
+    /// ([`CeilingSettings::drawn_places`]): a probe that reads the presets
+    /// must read a new place too.
+    #[serde(default)]
+    pub probe_reading_drawn: Vec<(String, ProbeReading)>,
 }
 
 /// The oracle's figures over the test states of one label, pooled over the places.
@@ -320,17 +325,17 @@ fn gray_transitions(frame_size: usize, steps: &[&GrayStep]) -> Vec<Transition> {
 /// The accuracy of `backend`'s Pnet on `data` (rounded at 0.5, as Table 1),
 /// with the majority guess beside it: `test_set::score_predictions`, the
 /// report's own scoring.
-pub fn score(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<PnetAccuracy> {
+pub fn score(backend: &dyn Reader, data: &[Transition], minibatch: usize) -> Result<PnetAccuracy> {
     let actual: Vec<Events> = data.iter().map(|t| t.events).collect();
     score_predictions(&predict(backend, data, minibatch)?, &actual)
 }
 
 /// `backend`'s Pnet outputs (probabilities) for each of `data`.
-fn predict(backend: &AnyBackend, data: &[Transition], minibatch: usize) -> Result<Vec<[f32; NUM_EVENTS]>> {
+fn predict(backend: &dyn Reader, data: &[Transition], minibatch: usize) -> Result<Vec<[f32; NUM_EVENTS]>> {
     let mut predicted = Vec::with_capacity(data.len());
     for chunk in data.chunks(minibatch) {
         let refs: Vec<&Transition> = chunk.iter().collect();
-        predicted.extend(backend.pnet_predict(&backend.upload(&refs)?)?);
+        predicted.extend(backend.predict(&refs)?);
     }
     Ok(predicted)
 }
@@ -341,12 +346,6 @@ impl From<&Accuracy> for EventAccuracy {
     }
 }
 
-impl From<&PnetAccuracy> for EventAccuracy {
-    fn from(a: &PnetAccuracy) -> EventAccuracy {
-        EventAccuracy { all: a.all, events: a.per_event }
-    }
-}
-
 /// Trains and scores the ceiling; `progress` sees each round as it ends.
 pub fn measure(
     settings: &CeilingSettings,
@@ -354,6 +353,8 @@ pub fn measure(
     progress: impl FnMut(&Round),
 ) -> Result<FrameCeiling> {
     let started = Instant::now();
+    // First, so that a net this build cannot train is refused before anything is recorded.
+    let mut net = reader::open(settings.reader, backend, settings.frame_size, settings.seed)?;
     let scenes = preset_scenes()?.len();
     info!(frame_size = settings.frame_size, "recording the validation and test sets");
     if settings.target == PnetTarget::Label && settings.source != TrainingSource::Fresh {
@@ -375,10 +376,9 @@ pub fn measure(
             Some(report_data(settings, steps_per_scene)?)
         }
     };
-    let mut net = AnyBackend::new(backend, settings.frame_size, settings.seed)?;
-    let training = train_best(settings, &mut net, &validation, fixed, scenes, started, progress)?;
+    let training = train_best(settings, net.as_mut(), &validation, fixed, scenes, started, progress)?;
     // One pass of the best weights over the test set; every figure below reads it.
-    let outputs = predict(&net, &test, settings.minibatch)?;
+    let outputs = predict(net.as_ref(), &test, settings.minibatch)?;
     let actual: Vec<Events> = test.iter().map(|t| t.events).collect();
     let test_scored = score_predictions(&outputs, &actual)?;
     let (probe_reading, probe_reading_by_place) = if settings.target == PnetTarget::Label {
@@ -387,6 +387,8 @@ pub fn measure(
     } else {
         (None, Vec::new())
     };
+    let probe_reading_drawn =
+        if settings.target == PnetTarget::Label { drawn_readings(settings, net.as_ref())? } else { Vec::new() };
     let by_action = breakdowns(&outputs, &actual, |i, a| test[i].action == a)?;
     let by_label = breakdowns(&outputs, &actual, |i, a| labels[i] == Some(a))?;
     let oracle = oracle_ceilings(settings)?;
@@ -406,7 +408,30 @@ pub fn measure(
         by_label_ceilings: oracle.by_label,
         probe_reading,
         probe_reading_by_place,
+        probe_reading_drawn,
     })
+}
+
+/// The seed of drawn place `k`'s steps: the calibration test's
+/// (`oracle::targets`, `OracleSettings { seed: 7 + k }`), so that the probe
+/// reads the states the oracle's targets are checked on.
+pub fn drawn_place_seed(k: usize) -> u64 {
+    7 + k as u64
+}
+
+/// A label probe's reading of [`CeilingSettings::drawn_places`] places.
+fn drawn_readings(settings: &CeilingSettings, net: &dyn Reader) -> Result<Vec<(String, ProbeReading)>> {
+    let mut out = Vec::new();
+    for (k, scene) in drawn_places(settings.drawn_places, DRAWN_PLACES_SEED).into_iter().enumerate() {
+        let seed = drawn_place_seed(k);
+        let name = scene.name.clone();
+        let mut env = SimEnvironment::new(scene, settings.frame_size, seed);
+        let steps = collect(&mut env, &mut RandomPolicy::new(seed), settings.test_steps)?.0;
+        let labels: Vec<Action> = steps.iter().map(|s| s.label.unwrap_or(Action::Wait)).collect();
+        let data = transitions(steps, PnetTarget::Label);
+        out.push((name, ProbeReading::of(&predict(net, &data, settings.minibatch)?, &labels)));
+    }
+    Ok(out)
 }
 
 /// How training went: the learning curve, the round whose weights were kept, and why it stopped.
@@ -421,7 +446,7 @@ struct TrainingRun {
 /// reached, and leaves it with the best round's weights.
 fn train_best(
     settings: &CeilingSettings,
-    net: &mut AnyBackend,
+    net: &mut dyn Reader,
     validation: &[Transition],
     fixed: Option<Vec<GrayStep>>,
     scenes: usize,
@@ -429,7 +454,7 @@ fn train_best(
     mut progress: impl FnMut(&Round),
 ) -> Result<TrainingRun> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed);
-    let (mut curve, mut best, mut best_round, mut since_best) = (Vec::new(), None, 0, 0);
+    let (mut curve, mut best_round, mut since_best) = (Vec::new(), 0, 0);
     let mut best_acc = f64::NEG_INFINITY;
     let mut steps_seen = 0;
     let stopped = loop {
@@ -457,7 +482,7 @@ fn train_best(
         progress(&r);
         if validation_acc.all > best_acc {
             (best_acc, best_round, since_best) = (validation_acc.all, round, 0);
-            best = Some(net.export_state()?);
+            net.keep_best()?;
         } else {
             since_best += 1;
         }
@@ -467,9 +492,7 @@ fn train_best(
         }
     };
     drop(fixed);
-    if let Some(state) = &best {
-        net.import_state(state, "the best round's weights")?;
-    }
+    net.restore_best()?;
     Ok(TrainingRun { curve, best_round, stopped })
 }
 
@@ -483,7 +506,7 @@ struct RoundTrained {
 /// One epoch of the fixed set, in a new order each round.
 fn fixed_epoch(
     settings: &CeilingSettings,
-    net: &mut AnyBackend,
+    net: &mut dyn Reader,
     fixed: &[GrayStep],
     rng: &mut rand_chacha::ChaCha8Rng,
 ) -> Result<RoundTrained> {
@@ -497,7 +520,7 @@ fn fixed_epoch(
 /// One round on fresh random-policy steps, recorded for `round` and shuffled.
 fn fresh_round(
     settings: &CeilingSettings,
-    net: &mut AnyBackend,
+    net: &mut dyn Reader,
     round: usize,
     scenes: usize,
     rng: &mut rand_chacha::ChaCha8Rng,
@@ -512,14 +535,14 @@ fn fresh_round(
 
 /// One Adam step of Pnet on each of `batches`: the summed loss and how many steps.
 fn adam_steps<B: Borrow<[Transition]>>(
-    net: &mut AnyBackend,
+    net: &mut dyn Reader,
     batches: impl Iterator<Item = B>,
     adam: &AdamConfig,
 ) -> Result<(f64, usize)> {
     let (mut loss, mut count) = (0.0, 0);
     for batch in batches {
         let refs: Vec<&Transition> = batch.borrow().iter().collect();
-        loss += net.pnet_adam_step(&net.upload(&refs)?, adam)? as f64;
+        loss += net.adam_step(&refs, adam)? as f64;
         count += 1;
     }
     Ok((loss, count))
@@ -541,32 +564,6 @@ fn probe_readings(
         by_place.push((scene.name.clone(), ProbeReading::of(&outputs[part.clone()], &known[part])));
     }
     Ok((whole, by_place))
-}
-
-/// The test set's accuracy over the steps `in_part` puts in each action's
-/// part, one [`Breakdown`] per part that has steps.
-fn breakdowns(
-    outputs: &[[f32; NUM_EVENTS]],
-    actual: &[Events],
-    in_part: impl Fn(usize, Action) -> bool,
-) -> Result<Vec<Breakdown>> {
-    let mut out = Vec::new();
-    for &a in &Action::ALL {
-        let part: Vec<usize> = (0..actual.len()).filter(|&i| in_part(i, a)).collect();
-        if part.is_empty() {
-            continue;
-        }
-        let (predicted, happened): (Vec<_>, Vec<_>) = part.iter().map(|&i| (outputs[i], actual[i])).unzip();
-        let scored = score_predictions(&predicted, &happened)?;
-        let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
-        out.push(Breakdown {
-            what: a.short_name().to_string(),
-            steps: part.len(),
-            accuracy: (&scored).into(),
-            majority: Some(majority),
-        });
-    }
-    Ok(out)
 }
 
 /// The hidden oracle's figures on the test states.
@@ -692,7 +689,8 @@ impl FrameCeiling {
     /// The first line of a table: what was trained, on what, and how it stopped.
     fn header(&self, what: &str, trained_on: &str) -> String {
         format!(
-            "{what}: Pnet (the paper's architecture, {}x{}, the action as input) trained with Adam (lr {}, minibatch {}) on {trained_on}; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
+            "{what}: {}, {}x{}, the action as input) trained with Adam (lr {}, minibatch {}) on {trained_on}; best validation at round {} of {} (stopped: {}); scored on the {} test steps ({})",
+            self.settings.reader.describe(),
             self.settings.frame_size,
             self.settings.frame_size,
             self.settings.adam.lr,
@@ -727,7 +725,7 @@ impl FrameCeiling {
         if let Some(reading) = &self.probe_reading {
             out.extend(reading.lines());
         }
-        for (place, reading) in &self.probe_reading_by_place {
+        for (place, reading) in self.probe_reading_by_place.iter().chain(&self.probe_reading_drawn) {
             out.push(format!("{place}: {}", reading.summary()));
         }
         out
@@ -907,6 +905,7 @@ mod tests {
             by_label_ceilings: vec![],
             probe_reading: None,
             probe_reading_by_place: vec![],
+            probe_reading_drawn: vec![],
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -931,8 +930,8 @@ mod tests {
             .collect();
         let blanked = gray_transitions(100, &gray.iter().collect::<Vec<_>>());
         assert!(full.iter().zip(&blanked).any(|(a, b)| a.state.depth != b.state.depth), "the depth frames differ");
-        let net = AnyBackend::new(&BackendChoice::default(), 100, 3).unwrap();
-        let predict = |t: &[Transition]| net.pnet_predict(&net.upload(&t.iter().collect::<Vec<_>>()).unwrap()).unwrap();
+        let net = reader::open(ReaderKind::Paper, &BackendChoice::default(), 100, 3).unwrap();
+        let predict = |t: &[Transition]| net.predict(&t.iter().collect::<Vec<_>>()).unwrap();
         assert_eq!(predict(&full), predict(&blanked));
     }
 
@@ -993,9 +992,16 @@ mod tests {
             test_steps: 16,
             max_rounds: 2,
             target: PnetTarget::Label,
+            drawn_places: 2,
             ..CeilingSettings::default()
         };
         let c = measure(&settings, &BackendChoice::default(), |_| {}).unwrap();
+        let drawn: Vec<(&str, usize)> = c
+            .probe_reading_drawn
+            .iter()
+            .map(|(name, r)| (name.as_str(), r.read_as.iter().map(|x| x.steps).sum::<usize>()))
+            .collect();
+        assert_eq!(drawn, [("drawn-0", 16), ("drawn-1", 16)], "each drawn place's test steps, read");
         let share = |label: &str| {
             c.by_label.iter().find(|b| b.what == label).map_or(0, |b| b.steps) as f64 / c.test_steps as f64
         };
@@ -1019,6 +1025,7 @@ mod tests {
         let lines = c.table_lines();
         assert!(lines.iter().any(|l| l.contains("ROC area")), "{lines:?}");
         assert!(lines.iter().any(|l| l.starts_with("reception: ROC area")), "{lines:?}");
+        assert!(lines.iter().any(|l| l.starts_with("drawn-1: ROC area")), "{lines:?}");
         assert!(lines[0].starts_with("label probe:") && !lines.iter().any(|l| l.starts_with("targets:")), "{lines:?}");
         let curve = round_line(&c.curve[0], PnetTarget::Label);
         assert!(

@@ -10,6 +10,7 @@
 //!   study, the penalty sweep) and the `quick` / `paper` profiles;
 //! - [`report`]: runs the protocol and writes `REPORT.md`, `results.json` and the figures;
 //! - [`frame_ceiling`]: the best a Pnet learns from the frames, its side run, and the label probe;
+//! - [`reader`]: the net a ceiling or probe trains: the paper's Pnet, or a stronger reader;
 //! - [`probe_reading`]: what a label probe's outputs rank and read the test states as;
 //! - [`plot`]: the bar and line charts of the report, drawn as PNGs without a font or plotting crate.
 //!
@@ -25,6 +26,7 @@ pub mod nets;
 pub mod plot;
 pub mod probe_reading;
 pub mod protocol;
+pub mod reader;
 pub mod report;
 pub mod test_set;
 

@@ -33,6 +33,25 @@ pub struct PnetAccuracy {
     pub spread: PredictionSpread,
 }
 
+/// Accuracy of the rounded predictions: all three events right, and each (handshake, eye contact, smile).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EventAccuracy {
+    pub all: f64,
+    pub events: [f64; NUM_EVENTS],
+}
+
+/// The accuracy on the test steps of one action, or of one label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Breakdown {
+    pub what: String,
+    pub steps: usize,
+    pub accuracy: EventAccuracy,
+    /// The majority guess of the same steps: a part the Pnet does not read
+    /// at all scores it (None in files written before it was kept).
+    #[serde(default)]
+    pub majority: Option<EventAccuracy>,
+}
+
 /// How Pnet's predictions are spread over the test transitions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PredictionSpread {
@@ -111,13 +130,63 @@ pub fn score_predictions(predicted: &[[f32; NUM_EVENTS]], actual: &[Events]) -> 
     })
 }
 
+impl From<&PnetAccuracy> for EventAccuracy {
+    fn from(a: &PnetAccuracy) -> EventAccuracy {
+        EventAccuracy { all: a.all, events: a.per_event }
+    }
+}
+
+/// The test set's accuracy over the steps `in_part` puts in each action's
+/// part, one [`Breakdown`] per part that has steps.
+pub fn breakdowns(
+    outputs: &[[f32; NUM_EVENTS]],
+    actual: &[Events],
+    in_part: impl Fn(usize, Action) -> bool,
+) -> Result<Vec<Breakdown>> {
+    let mut out = Vec::new();
+    for &a in &Action::ALL {
+        let part: Vec<usize> = (0..actual.len()).filter(|&i| in_part(i, a)).collect();
+        if part.is_empty() {
+            continue;
+        }
+        let (predicted, happened): (Vec<_>, Vec<_>) = part.iter().map(|&i| (outputs[i], actual[i])).unzip();
+        let scored = score_predictions(&predicted, &happened)?;
+        let majority = EventAccuracy { all: scored.majority_all, events: scored.majority_per_event };
+        out.push(Breakdown {
+            what: a.short_name().to_string(),
+            steps: part.len(),
+            accuracy: (&scored).into(),
+            majority: Some(majority),
+        });
+    }
+    Ok(out)
+}
+
 /// Table 1 for `pnet` on `steps`.
 pub fn pnet_accuracy(pnet: &Pnet, steps: &[Step]) -> Result<PnetAccuracy> {
+    Ok(pnet_accuracy_by_part(pnet, steps)?.0)
+}
+
+/// A Pnet's accuracy on the test set's steps of each action taken and of
+/// each evaluators' label, each beside that part's own majority guess: where
+/// a Pnet reads the state and where it predicts what always happens there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PnetParts {
+    pub by_action: Vec<Breakdown>,
+    pub by_label: Vec<Breakdown>,
+}
+
+/// Table 1 for `pnet` on `steps`, and its [`PnetParts`] (by label only where the steps have labels).
+pub fn pnet_accuracy_by_part(pnet: &Pnet, steps: &[Step]) -> Result<(PnetAccuracy, PnetParts)> {
     let states: Vec<&State> = steps.iter().map(|s| &s.state).collect();
     let actions: Vec<Action> = steps.iter().map(|s| s.action).collect();
     let predicted = nets::predictions(pnet, &states, &actions)?;
     let actual: Vec<Events> = steps.iter().map(|s| s.events).collect();
-    score_predictions(&predicted, &actual)
+    let parts = PnetParts {
+        by_action: breakdowns(&predicted, &actual, |i, a| actions[i] == a)?,
+        by_label: breakdowns(&predicted, &actual, |i, a| steps[i].label == Some(a))?,
+    };
+    Ok((score_predictions(&predicted, &actual)?, parts))
 }
 
 /// The evaluator's label of every step, refusing a test set without labels.
@@ -187,6 +256,24 @@ mod tests {
         assert_eq!(s.rate, [0.25, 0.75, 0.5]);
         // Rounded: (0,1,0), (1,0,1), (0,0,0), (0,1,1): all once, so the smallest triple wins the tie.
         assert_eq!((s.top_rounded, s.top_rounded_share), ([false, false, false], 0.25));
+    }
+
+    #[test]
+    fn breakdowns_score_each_part_beside_its_own_majority_and_skip_empty_parts() {
+        // Steps 0-2 took W, step 3 took HS; no step took LTH or H.
+        let predicted = [[0.1, 0.9, 0.2], [0.1, 0.1, 0.1], [0.0, 0.0, 0.0], [0.9, 0.9, 0.9]];
+        let actual = [ev(false, true, false), ev(false, true, false), ev(false, false, false), ev(true, true, true)];
+        let actions = [Action::Wait, Action::Wait, Action::Wait, Action::Handshake];
+        let parts = breakdowns(&predicted, &actual, |i, a| actions[i] == a).unwrap();
+        let names: Vec<&str> = parts.iter().map(|b| b.what.as_str()).collect();
+        assert_eq!(names, ["W", "HS"]);
+        // W: steps 0 and 2 right (2 of 3); eye contact happened in 2 of 3, so
+        // its majority guess (eye contact alone) is right in 2 of 3 too.
+        assert_eq!(parts[0].steps, 3);
+        assert!((parts[0].accuracy.all - 2.0 / 3.0).abs() < 1e-12);
+        assert!((parts[0].majority.unwrap().all - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(parts[0].accuracy.events[0], 1.0);
+        assert_eq!((parts[1].steps, parts[1].accuracy.all), (1, 1.0));
     }
 
     #[test]

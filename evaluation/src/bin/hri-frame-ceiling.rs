@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use hri_common::model::PAPER_FRAME_SIZE;
 use hri_evaluation::frame_ceiling::{measure, round_line, CeilingSettings, PnetTarget, TrainingSource};
+use hri_evaluation::reader::ReaderKind;
 use hri_learner::backend::BackendChoice;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,6 +53,17 @@ struct Cli {
     /// net reads the situation from the frames; fresh steps only)
     #[arg(long, value_enum, default_value_t = PnetTarget::Events)]
     target: PnetTarget,
+    /// The net trained: the paper's Pnet, or `vgg`, a stronger reader of the
+    /// same frames (five 3x3 convolutions at stride 1; a build with
+    /// `--features tch` and `--backend tch`), which tells whether the frames
+    /// hold what the paper's net does not read.
+    #[arg(long, value_enum, default_value_t = ReaderKind::Paper)]
+    reader: ReaderKind,
+    /// With `--target label`: also score the probe on this many places
+    /// drawn at random inside the presets' ranges (the calibration test's),
+    /// --test-steps random-policy steps each.
+    #[arg(long, default_value_t = 0)]
+    drawn_places: usize,
     /// Tensor library: candle or tch (a build with `--features tch`).
     #[arg(long, default_value = "candle")]
     backend: String,
@@ -73,6 +85,9 @@ fn run(cli: Cli) -> Result<()> {
     if cli.target == PnetTarget::Label && cli.report_data.is_some() {
         anyhow::bail!("--target label trains on fresh steps only: leave out --report-data");
     }
+    if cli.drawn_places > 0 && cli.target != PnetTarget::Label {
+        anyhow::bail!("--drawn-places scores a label probe: add --target label");
+    }
     if cli.report_data == Some(0) {
         anyhow::bail!("--report-data needs at least one step per preset");
     }
@@ -89,6 +104,8 @@ fn run(cli: Cli) -> Result<()> {
             .report_data
             .map_or(TrainingSource::Fresh, |steps_per_scene| TrainingSource::ReportData { steps_per_scene }),
         target: cli.target,
+        reader: cli.reader,
+        drawn_places: cli.drawn_places,
         ..CeilingSettings::default()
     };
     settings.adam.lr = cli.lr;

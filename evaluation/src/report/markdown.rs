@@ -9,6 +9,7 @@ use super::figures::{Figure, Figures};
 use super::paper_values as paper;
 use super::results::{mean_sd, MeanSd, ModelResult, ReportResults};
 use crate::live::LiveTally;
+use crate::protocol::ModelSpec;
 use crate::protocol::Study;
 use crate::test_set::PredictionSpread;
 use hri_common::{Action, Events, NUM_ACTIONS};
@@ -436,6 +437,57 @@ fn table1(md: &mut String, r: &ReportResults) {
         let _ = writeln!(md, "{line}\n");
     }
     pnet_spread(md, r);
+    pnet_parts(md, r);
+}
+
+/// Every model's Pnet by the action taken and by the evaluators' label, all
+/// three right, beside each part's own majority guess: the parts where a
+/// Pnet reads the state stand above their majority, the others at it. This
+/// is what says which consequences each model's reward could tell apart.
+fn pnet_parts(md: &mut String, r: &ReportResults) {
+    let with_parts: Vec<&ModelSpec> = r
+        .models
+        .iter()
+        .filter(|spec| r.seeds.iter().any(|s| s.model(&spec.name).is_some_and(|m| m.pnet_parts.is_some())))
+        .collect();
+    if with_parts.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "Each model's Pnet on the test set, all three right, by the action taken and by the evaluators' label of the          state (mean over seeds; in brackets, that part's own majority guess: a part at its majority is not read).
+"
+    );
+    let names: Vec<&str> = Action::ALL.iter().map(|a| a.short_name()).collect();
+    let mut header = "| model's Pnet |".to_string();
+    for by in ["after", "labelled"] {
+        for name in &names {
+            header.push_str(&format!(" {by} {name} |"));
+        }
+    }
+    let _ = writeln!(
+        md,
+        "{header}
+|{}",
+        " --- |".repeat(1 + 2 * names.len())
+    );
+    for spec in with_parts {
+        let mut row = format!("| {} |", r.label(&spec.name));
+        for by_label in [false, true] {
+            for name in &names {
+                let part = |m: &ModelResult| {
+                    let parts = m.pnet_parts.as_ref()?;
+                    let list = if by_label { &parts.by_label } else { &parts.by_action };
+                    list.iter().find(|b| b.what == *name).cloned()
+                };
+                let all = r.over_seeds(&spec.name, |m| part(m).map(|b| b.accuracy.all));
+                let majority = r.over_seeds(&spec.name, |m| part(m).and_then(|b| b.majority).map(|a| a.all));
+                row.push_str(&format!(" {} ({}) |", pct(all), pct(majority)));
+            }
+        }
+        let _ = writeln!(md, "{row}");
+    }
+    md.push('\n');
 }
 
 /// The side run under Table 1: Pnet with Adam on this report's own training
@@ -779,7 +831,7 @@ fn training(md: &mut String, r: &ReportResults) {
 
 #[cfg(test)]
 mod tests {
-    use super::{backend_runs, episode_times, pnet_runs, side_run_line};
+    use super::{backend_runs, episode_times, pnet_parts, pnet_runs, side_run_line};
     use hri_learner::stats::EpisodeStats;
 
     #[test]
@@ -833,6 +885,52 @@ mod tests {
         ];
         assert_eq!(pnet_runs(&history), "own 1, strict's tape 2-3");
         assert_eq!(pnet_runs(&[episode(1, None, None)]), "none 1");
+    }
+
+    #[test]
+    fn every_pnet_is_shown_by_action_and_by_label_beside_each_parts_majority() {
+        use crate::report::results::{DecisionResult, ModelResult, RandomResult, SeedResult};
+        use crate::test_set::{Breakdown, EventAccuracy, PnetParts};
+        let part = |what: &str, all: f64, majority: f64| Breakdown {
+            what: what.into(),
+            steps: 10,
+            accuracy: EventAccuracy { all, events: [all; 3] },
+            majority: Some(EventAccuracy { all: majority, events: [majority; 3] }),
+        };
+        let seed = |seed: u64, h: f64| SeedResult {
+            seed,
+            models: vec![ModelResult {
+                model: "qnet_im".into(),
+                train_seconds: 0.0,
+                history: vec![],
+                pnet_test: None,
+                pnet_parts: Some(PnetParts {
+                    by_action: vec![part("W", 0.9, 0.9), part("H", h, 0.5)],
+                    by_label: vec![part("H", 0.6, 0.6)],
+                }),
+                pnet_test_per_episode: vec![],
+                decisions: vec![],
+                live: vec![],
+                live_reward_per_episode: vec![],
+                oracle_agreement: None,
+            }],
+            random: RandomResult { decisions: DecisionResult::new("random", Default::default()), live: vec![] },
+        };
+        let mut r = crate::report::results::ReportResults::empty_for_tests();
+        let mut md = String::new();
+        pnet_parts(&mut md, &r);
+        assert_eq!(md, "", "no model with a Pnet, no table");
+        r.seeds = vec![seed(1, 0.7), seed(2, 0.8)];
+        pnet_parts(&mut md, &r);
+        let row = md.lines().find(|l| l.starts_with("| Qnet_im |")).unwrap_or_else(|| panic!("{md}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        // cells[1] names the model; then after W, after LTH (no steps), after
+        // H (two seeds), after HS, and labelled W, LTH, H, HS.
+        assert_eq!(cells[2], "90.0 ± 0.0 (90.0 ± 0.0)", "{row}");
+        assert_eq!(cells[3], "- (-)", "{row}");
+        assert_eq!(cells[4], "75.0 ± 7.1 (50.0 ± 0.0)", "{row}");
+        assert_eq!(cells[8], "60.0 ± 0.0 (60.0 ± 0.0)", "{row}");
+        assert!(md.contains("| model's Pnet | after W | after LTH | after H | after HS | labelled W |"), "{md}");
     }
 
     #[test]

@@ -42,7 +42,10 @@ use crate::frame_ceiling::FrameCeiling;
 use crate::live::{live_evaluation, LiveTally};
 use crate::nets::{load_pnet, load_qnet};
 use crate::protocol::{models, ModelSpec, Profile};
-use crate::test_set::{confusion, greedy_decisions, labels, pnet_accuracy, random_decisions, PnetAccuracy};
+use crate::test_set::{
+    confusion, greedy_decisions, labels, pnet_accuracy, pnet_accuracy_by_part, random_decisions, PnetAccuracy,
+    PnetParts,
+};
 use evaluation_record::{keep_digest, EvaluationRecords};
 use hri_common::model::greedy::GreedyMode;
 use hri_common::model::Pnet;
@@ -623,6 +626,9 @@ struct EvalContext<'a> {
 struct FinalEvaluation {
     decisions: Vec<DecisionResult>,
     pnet_test: Option<PnetAccuracy>,
+    /// The same Pnet by action and by label (None in records written before it was kept).
+    #[serde(default)]
+    pnet_parts: Option<PnetParts>,
     live: Vec<LiveTally>,
     /// The fused (G-D) decision on each test state, for the decision sheets.
     fused: Vec<Action>,
@@ -766,9 +772,14 @@ impl<'a> EvalContext<'a> {
                 .collect();
             // GreedyMode::ALL starts with the fused mode.
             let [fused, _, _] = chosen;
-            let pnet_test = if intrinsic { Some(pnet_accuracy(&load_pnet(&pnet_file)?, self.test)?) } else { None };
+            let (pnet_test, pnet_parts) = if intrinsic {
+                let (accuracy, parts) = pnet_accuracy_by_part(&load_pnet(&pnet_file)?, self.test)?;
+                (Some(accuracy), Some(parts))
+            } else {
+                (None, None)
+            };
             let live = self.live(&mut QnetPolicy::new(qnet, version, 0.0, self.seed))?;
-            Ok(FinalEvaluation { decisions, pnet_test, live, fused })
+            Ok(FinalEvaluation { decisions, pnet_test, pnet_parts, live, fused })
         })?;
 
         let every_episode = evaluated_every_episode(spec, p);
@@ -800,6 +811,7 @@ impl<'a> EvalContext<'a> {
             train_seconds: 0.0,
             history: ckpt.history,
             pnet_test: last_eval.pnet_test,
+            pnet_parts: last_eval.pnet_parts,
             pnet_test_per_episode,
             decisions: last_eval.decisions,
             live: last_eval.live,

@@ -5,7 +5,7 @@
 use crate::confusion::{Confusion, OneVsRest};
 use crate::live::LiveTally;
 use crate::protocol::{models, ModelSpec, Profile};
-use crate::test_set::PnetAccuracy;
+use crate::test_set::{PnetAccuracy, PnetParts};
 use hri_common::{Action, NUM_ACTIONS};
 use hri_learner::stats::EpisodeStats;
 use serde::{Deserialize, Serialize};
@@ -97,6 +97,11 @@ pub struct ModelResult {
     pub history: Vec<EpisodeStats>,
     /// Table 1 on the test set; `None` for Qnet_d, which trains no Pnet.
     pub pnet_test: Option<PnetAccuracy>,
+    /// The same Pnet by the action taken and by the evaluators' label, each
+    /// beside its part's majority guess (None for Qnet_d, and in results
+    /// written before it was measured).
+    #[serde(default)]
+    pub pnet_parts: Option<PnetParts>,
     /// Table 1 after each episode (Qnet_im only).
     pub pnet_test_per_episode: Vec<PnetAccuracy>,
     /// G-D, G, D.

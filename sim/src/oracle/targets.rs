@@ -96,8 +96,8 @@ pub fn check_handshake_ratio(oracles: &[SceneOracle]) -> TargetCheck {
 mod tests {
     use super::*;
     use crate::oracle::{objectives_to_print, scene_oracle, OracleSettings};
+    use crate::place::drawn::{drawn_places, DRAWN_PLACES_SEED};
     use crate::place::scene_config::SceneConfig;
-    use rand::{Rng, SeedableRng};
 
     fn failures(o: &SceneOracle) -> Vec<String> {
         check(o).into_iter().filter(|c| !c.met).map(|c| format!("{}: {:.3}, {}", c.figure, c.value, c.target)).collect()
@@ -127,38 +127,8 @@ mod tests {
     /// crowded place (named in the output when it misses).
     #[test]
     fn new_places_within_the_presets_ranges_meet_the_same_targets() {
-        let presets: Vec<SceneConfig> =
-            crate::place::PRESETS.iter().map(|(n, _)| SceneConfig::preset(n).unwrap()).collect();
-        let range = |f: &dyn Fn(&SceneConfig) -> f32| {
-            let v: Vec<f32> = presets.iter().map(f).collect();
-            (v.iter().cloned().fold(f32::MAX, f32::min), v.iter().cloned().fold(f32::MIN, f32::max))
-        };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
         let mut failed = Vec::new();
-        for k in 0..4 {
-            let mut c = presets[k % presets.len()].clone();
-            c.name = format!("drawn-{k}");
-            let mut draw = |f: &dyn Fn(&SceneConfig) -> f32| {
-                let (lo, hi) = range(f);
-                if hi > lo {
-                    rng.random_range(lo..=hi)
-                } else {
-                    lo
-                }
-            };
-            c.arrivals.parties_per_minute = draw(&|s| s.arrivals.parties_per_minute);
-            c.arrivals.max_people = draw(&|s| s.arrivals.max_people as f32).round() as usize;
-            for i in 0..4 {
-                c.arrivals.party_size_weights[i] = draw(&move |s| s.arrivals.party_size_weights[i]);
-            }
-            c.people.pass_weight = draw(&|s| s.people.pass_weight);
-            c.people.approach_weight = draw(&|s| s.people.approach_weight);
-            c.people.linger_weight = draw(&|s| s.people.linger_weight);
-            c.people.phone_share = draw(&|s| s.people.phone_share);
-            c.people.camera_share = draw(&|s| s.people.camera_share);
-            c.people.engagement_mean = draw(&|s| s.people.engagement_mean);
-            c.people.engagement_spread = draw(&|s| s.people.engagement_spread);
-            c.validate("a drawn place").unwrap();
+        for (k, c) in drawn_places(4, DRAWN_PLACES_SEED).into_iter().enumerate() {
             let o = scene_oracle(
                 &c,
                 &OracleSettings { seed: 7 + k as u64, ..OracleSettings::default() },

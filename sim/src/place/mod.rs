@@ -3,6 +3,7 @@
 //! interactions are not public.
 //!
 //! - [`scene_config`]: a place as a TOML file (presets in `sim/scenes/`);
+//! - [`drawn`]: places drawn at random inside the presets' ranges;
 //! - [`person`]: a person's position, trajectory, gaze, activity and hidden engagement;
 //! - [`world`]: the crowd and the robot's head, second by second;
 //! - [`hidden`]: the world stepped as the environment steps it, without rendering;
@@ -16,6 +17,7 @@
 pub mod background;
 pub mod camera;
 pub mod detector;
+pub mod drawn;
 pub mod evaluator;
 pub mod hidden;
 pub mod person;
