@@ -37,7 +37,7 @@ use hri_learner::replay_memory::{StepKey, Transition};
 use hri_sim::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
 use hri_sim::oracle::fork_scene;
 use hri_sim::oracle::OracleSettings;
-use hri_sim::place::drawn::{drawn_places, DRAWN_PLACES_SEED};
+use hri_sim::place::drawn::{drawn_place_seed, drawn_places, DRAWN_PLACES_SEED};
 use hri_sim::place::SimEnvironment;
 use hri_sim::policy::RandomPolicy;
 use hri_sim::record::collect;
@@ -410,13 +410,6 @@ pub fn measure(
         probe_reading_by_place,
         probe_reading_drawn,
     })
-}
-
-/// The seed of drawn place `k`'s steps: the calibration test's
-/// (`oracle::targets`, `OracleSettings { seed: 7 + k }`), so that the probe
-/// reads the states the oracle's targets are checked on.
-pub fn drawn_place_seed(k: usize) -> u64 {
-    7 + k as u64
 }
 
 /// A label probe's reading of [`CeilingSettings::drawn_places`] places.

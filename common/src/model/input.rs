@@ -81,12 +81,18 @@ pub fn frames_tensor(states: &[&State], modality: Modality) -> Result<Tensor> {
     Ok(Tensor::from_vec(data, (states.len(), FRAMES_PER_STATE, size, size), &Device::Cpu)?)
 }
 
-/// One-hot actions `[B, 4]`.
-pub fn one_hot(actions: &[Action]) -> Result<Tensor> {
+/// One-hot actions, row by row (`[B, 4]` flattened): every backend's action input.
+pub fn one_hot_values(actions: impl ExactSizeIterator<Item = Action>) -> Vec<f32> {
     let mut data = vec![0f32; actions.len() * NUM_ACTIONS];
-    for (i, a) in actions.iter().enumerate() {
+    for (i, a) in actions.enumerate() {
         data[i * NUM_ACTIONS + a.index()] = 1.0;
     }
+    data
+}
+
+/// One-hot actions `[B, 4]`.
+pub fn one_hot(actions: &[Action]) -> Result<Tensor> {
+    let data = one_hot_values(actions.iter().copied());
     Ok(Tensor::from_vec(data, (actions.len(), NUM_ACTIONS), &Device::Cpu)?)
 }
 

@@ -6,7 +6,7 @@
 use super::Reader;
 use crate::error::{EvalError, Result};
 use hri_common::model::arch::{AC1_UNITS, PNET_FC2_UNITS};
-use hri_common::model::input::{write_frames, FrameLayout};
+use hri_common::model::input::{one_hot_values, write_frames, FrameLayout};
 use hri_common::{Modality, State, FRAMES_PER_STATE, NUM_ACTIONS, NUM_EVENTS};
 use hri_learner::backend::libtorch::nets::channels_last;
 use hri_learner::backend::libtorch::parse_device;
@@ -88,10 +88,7 @@ impl VggReader {
             .f_reshape([b, s, s, FRAMES_PER_STATE as i64])?
             .f_permute([0, 3, 1, 2])?
             .to_device(self.device);
-        let mut actions = vec![0f32; batch.len() * NUM_ACTIONS];
-        for (row, t) in batch.iter().enumerate() {
-            actions[row * NUM_ACTIONS + t.action.index()] = 1.0;
-        }
+        let actions = one_hot_values(batch.iter().map(|t| t.action));
         let actions = Tensor::f_from_slice(&actions)?.f_reshape([b, NUM_ACTIONS as i64])?.to_device(self.device);
         Ok((frames, actions))
     }

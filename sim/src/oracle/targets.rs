@@ -96,7 +96,7 @@ pub fn check_handshake_ratio(oracles: &[SceneOracle]) -> TargetCheck {
 mod tests {
     use super::*;
     use crate::oracle::{objectives_to_print, scene_oracle, OracleSettings};
-    use crate::place::drawn::{drawn_places, DRAWN_PLACES_SEED};
+    use crate::place::drawn::{drawn_place_seed, drawn_places, DRAWN_PLACES_SEED};
     use crate::place::scene_config::SceneConfig;
 
     fn failures(o: &SceneOracle) -> Vec<String> {
@@ -131,7 +131,7 @@ mod tests {
         for (k, c) in drawn_places(4, DRAWN_PLACES_SEED).into_iter().enumerate() {
             let o = scene_oracle(
                 &c,
-                &OracleSettings { seed: 7 + k as u64, ..OracleSettings::default() },
+                &OracleSettings { seed: drawn_place_seed(k), ..OracleSettings::default() },
                 &objectives_to_print(),
             );
             eprintln!(

@@ -9,6 +9,12 @@ use rand::{Rng, SeedableRng};
 /// The seed of the places the calibration test and the probe draw.
 pub const DRAWN_PLACES_SEED: u64 = 18;
 
+/// The seed of drawn place `k`'s random-policy run (its world and its
+/// policy): the calibration test's oracle and the label probe read the same states.
+pub fn drawn_place_seed(k: usize) -> u64 {
+    7 + k as u64
+}
+
 /// `n` places, each a preset (in turn) whose crowd is drawn anew, every
 /// figure uniformly between the smallest and the largest the presets use;
 /// named `drawn-0`, `drawn-1`, ...

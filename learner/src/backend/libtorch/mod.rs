@@ -309,10 +309,7 @@ impl LearnerBackend for TchBackend {
         let states: Vec<&State> = transitions.iter().map(|t| t.state.as_ref()).collect();
         let n = transitions.len() as i64;
         let idx: Vec<i64> = transitions.iter().map(|t| t.action.index() as i64).collect();
-        let mut one_hot = vec![0f32; transitions.len() * NUM_ACTIONS];
-        for (i, t) in transitions.iter().enumerate() {
-            one_hot[i * NUM_ACTIONS + t.action.index()] = 1.0;
-        }
+        let one_hot = hri_common::model::input::one_hot_values(transitions.iter().map(|t| t.action));
         let events: Vec<f32> = transitions.iter().flat_map(|t| t.events.as_array()).collect();
         let on = |v: Tensor| v.to_device(self.device);
         Ok(TchBatch {
