@@ -26,7 +26,7 @@
 
 use crate::data::{preset_scenes, scene_seed, simulate_each, Purpose};
 use crate::error::{EvalError, Result};
-use crate::probe_reading::{ProbeReading, PROBE_OUTPUTS};
+use crate::probe_reading::{by_case, case_lines, CaseReading, ProbeReading, PROBE_OUTPUTS};
 use crate::reader::{self, Reader, ReaderKind};
 use crate::test_set::{breakdowns, score_predictions, PnetAccuracy};
 pub use crate::test_set::{Breakdown, EventAccuracy};
@@ -34,6 +34,7 @@ use hri_common::{Action, Events, State, Step, NUM_EVENTS};
 use hri_learner::backend::BackendChoice;
 use hri_learner::config::AdamConfig;
 use hri_learner::replay_memory::{StepKey, Transition};
+use hri_sim::oracle::cases::state_cases;
 use hri_sim::oracle::ceilings::{weighted_by_states, Accuracy, LabelPredictability, Predictability};
 use hri_sim::oracle::fork_scene;
 use hri_sim::oracle::OracleSettings;
@@ -208,6 +209,11 @@ pub struct FrameCeiling {
     /// must read a new place too.
     #[serde(default)]
     pub probe_reading_drawn: Vec<(String, ProbeReading)>,
+    /// A label probe's reading of the test states split by what their label
+    /// rests on (one person at a distance, free or busy and how; everyone
+    /// busy): which situation it cannot tell from which.
+    #[serde(default)]
+    pub probe_reading_by_case: Vec<CaseReading>,
 }
 
 /// The oracle's figures over the test states of one label, pooled over the places.
@@ -389,6 +395,8 @@ pub fn measure(
     };
     let probe_reading_drawn =
         if settings.target == PnetTarget::Label { drawn_readings(settings, net.as_ref())? } else { Vec::new() };
+    let probe_reading_by_case =
+        if settings.target == PnetTarget::Label { case_readings(settings, &outputs, &labels)? } else { Vec::new() };
     let by_action = breakdowns(&outputs, &actual, |i, a| test[i].action == a)?;
     let by_label = breakdowns(&outputs, &actual, |i, a| labels[i] == Some(a))?;
     let oracle = oracle_ceilings(settings)?;
@@ -409,7 +417,27 @@ pub fn measure(
         probe_reading,
         probe_reading_by_place,
         probe_reading_drawn,
+        probe_reading_by_case,
     })
+}
+
+/// A label probe's reading of the test states by case: the hidden world's
+/// run of each preset's test seed, which visits the very states recorded.
+fn case_readings(
+    settings: &CeilingSettings,
+    outputs: &[[f32; NUM_EVENTS]],
+    labels: &[Option<Action>],
+) -> Result<Vec<CaseReading>> {
+    let mut cases = Vec::with_capacity(labels.len());
+    for (k, scene) in preset_scenes()?.iter().enumerate() {
+        let seed = scene_seed(settings.data_seed, Purpose::Test, k);
+        cases.extend(state_cases(scene, seed, settings.test_steps).into_iter().map(|(l, c)| (c.name(), l)));
+    }
+    let known: Vec<Action> = labels.iter().map(|l| l.unwrap_or(Action::Wait)).collect();
+    if cases.iter().map(|(_, l)| *l).ne(known.iter().copied()) {
+        return Err(EvalError::Config("the hidden run of the test seeds does not follow the recorded test set".into()));
+    }
+    Ok(by_case(outputs, &known, &cases))
 }
 
 /// A label probe's reading of [`CeilingSettings::drawn_places`] places.
@@ -721,6 +749,9 @@ impl FrameCeiling {
         for (place, reading) in self.probe_reading_by_place.iter().chain(&self.probe_reading_drawn) {
             out.push(format!("{place}: {}", reading.summary()));
         }
+        if !self.probe_reading_by_case.is_empty() {
+            out.extend(case_lines(&self.probe_reading_by_case));
+        }
         out
     }
 }
@@ -899,6 +930,7 @@ mod tests {
             probe_reading: None,
             probe_reading_by_place: vec![],
             probe_reading_drawn: vec![],
+            probe_reading_by_case: vec![],
         };
         std::fs::write(&path, serde_json::to_vec(&c).unwrap()).unwrap();
         assert_eq!(load_for(&path, 198, 1, 560).unwrap(), c);
@@ -1015,6 +1047,13 @@ mod tests {
         let by_place: usize =
             c.probe_reading_by_place.iter().map(|(_, r)| r.read_as.iter().map(|x| x.steps).sum::<usize>()).sum();
         assert_eq!((c.probe_reading_by_place.len(), by_place), (3, c.test_steps));
+        // Every test state falls in one case, of the state's own label.
+        let by_case: usize = c.probe_reading_by_case.iter().map(|r| r.steps).sum();
+        assert_eq!(by_case, c.test_steps);
+        for b in &c.by_label {
+            let of_label: usize = c.probe_reading_by_case.iter().filter(|r| r.label == b.what).map(|r| r.steps).sum();
+            assert_eq!(of_label, b.steps, "{}", b.what);
+        }
         let lines = c.table_lines();
         assert!(lines.iter().any(|l| l.contains("ROC area")), "{lines:?}");
         assert!(lines.iter().any(|l| l.starts_with("reception: ROC area")), "{lines:?}");

@@ -108,6 +108,92 @@ impl ProbeReading {
     }
 }
 
+/// What a probe read in the test states of one case (what their label
+/// rests on: `hri_sim::oracle::cases`), and how far apart it holds them from
+/// each output's own label: a free person's H from a talker's W, say.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseReading {
+    pub case: String,
+    /// The evaluators' label of the case's states.
+    pub label: String,
+    pub steps: usize,
+    /// Counts in [`Action::ALL`]'s order (W, LTH, H, HS).
+    pub as_label: [usize; 4],
+    /// Per output (HS, LTH, H): its mean in the case's states.
+    pub mean: [f64; NUM_EVENTS],
+    /// Per output: the area under the ROC curve of the output between the
+    /// states of its own label (all cases) and this case's; None where the
+    /// case has that label.
+    pub auc_against: [Option<f64>; NUM_EVENTS],
+}
+
+/// The probe's reading of each case, most frequent first; `cases` names
+/// each test state's case and its label.
+pub fn by_case(outputs: &[[f32; NUM_EVENTS]], labels: &[Action], cases: &[(String, Action)]) -> Vec<CaseReading> {
+    assert_eq!((outputs.len(), labels.len()), (cases.len(), cases.len()), "one case per labelled state");
+    let mut names: Vec<(&str, Action, usize)> = Vec::new();
+    for (name, label) in cases {
+        match names.iter_mut().find(|(n, _, _)| n == name) {
+            Some(row) => row.2 += 1,
+            None => names.push((name, *label, 1)),
+        }
+    }
+    names.sort_by(|a, b| b.2.cmp(&a.2).then_with(|| a.0.cmp(b.0)));
+    let output = |j: usize, keep: &dyn Fn(usize) -> bool| -> Vec<f64> {
+        (0..outputs.len()).filter(|&i| keep(i)).map(|i| outputs[i][j] as f64).collect()
+    };
+    names
+        .into_iter()
+        .map(|(name, label, steps)| {
+            let of_case = |i: usize| cases[i].0 == name;
+            let mut as_label = [0; 4];
+            for o in (0..outputs.len()).filter(|&i| of_case(i)).map(|i| &outputs[i]) {
+                as_label[read_label(o).index()] += 1;
+            }
+            let mean = std::array::from_fn(|j| self::mean(&output(j, &of_case)));
+            let auc_against = std::array::from_fn(|j| {
+                let own = PROBE_OUTPUTS[j];
+                (label != own)
+                    .then(|| area_under_roc(&output(j, &|i| labels[i] == own), &output(j, &of_case)))
+                    .flatten()
+            });
+            CaseReading {
+                case: name.to_string(),
+                label: label.short_name().to_string(),
+                steps,
+                as_label,
+                mean,
+                auc_against,
+            }
+        })
+        .collect()
+}
+
+/// The lines a person reads: per case, what its states were read as, and
+/// how far the H and LTH outputs hold them apart from their own labels.
+pub fn case_lines(rows: &[CaseReading]) -> Vec<String> {
+    let mut out = vec![
+        "| case (label, steps) | read as W / LTH / H / HS | mean H output | H's ROC area, H states against these | mean LTH output | LTH's ROC area, LTH states against these |".into(),
+        "| --- | --- | --- | --- | --- | --- |".into(),
+    ];
+    let area = |a: Option<f64>| a.map_or("-".to_string(), |a| format!("{a:.3}"));
+    for r in rows {
+        let reads: Vec<String> = r.as_label.iter().map(|k| k.to_string()).collect();
+        out.push(format!(
+            "| {} ({}, {}) | {} | {:.3} | {} | {:.3} | {} |",
+            r.case,
+            r.label,
+            r.steps,
+            reads.join(" / "),
+            r.mean[2],
+            area(r.auc_against[2]),
+            r.mean[1],
+            area(r.auc_against[1])
+        ));
+    }
+    out
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         0.0
@@ -176,5 +262,35 @@ mod tests {
         assert!(lines.iter().any(|l| l.starts_with("| H (2) | 2 | 0 | 0 | 0 |")), "{lines:?}");
         let line = r.summary();
         assert!(line.starts_with("ROC area HS 1.000, LTH 1.000, H 1.000;") && line.contains("H (2) 2/0/0/0"), "{line}");
+    }
+
+    #[test]
+    fn a_case_is_held_apart_from_each_outputs_own_label() {
+        use Action::*;
+        let outputs = [[0.0, 0.0, 0.9], [0.0, 0.0, 0.7], [0.0, 0.0, 0.8], [0.0, 0.0, 0.1], [0.0, 0.6, 0.0]];
+        let labels = [WaveHand, WaveHand, Wait, Wait, LookTowardsHuman];
+        let cases: Vec<(String, Action)> = [
+            ("free", WaveHand),
+            ("free", WaveHand),
+            ("talking", Wait),
+            ("nobody", Wait),
+            ("looking", LookTowardsHuman),
+        ]
+        .iter()
+        .map(|(n, l)| (n.to_string(), *l))
+        .collect();
+        let rows = by_case(&outputs, &labels, &cases);
+        assert_eq!(rows[0].case, "free");
+        let talking = rows.iter().find(|r| r.case == "talking").unwrap();
+        // Read as H, and ranked between the two free states: area 0.5.
+        assert_eq!((talking.steps, talking.as_label), (1, [0, 0, 1, 0]));
+        assert_eq!(talking.auc_against[2], Some(0.5));
+        let nobody = rows.iter().find(|r| r.case == "nobody").unwrap();
+        assert_eq!(nobody.auc_against[2], Some(1.0));
+        // A case of the output's own label is not held against itself.
+        assert_eq!(rows[0].auc_against[2], None);
+        assert!((rows[0].mean[2] - 0.8).abs() < 1e-6);
+        let lines = case_lines(&rows);
+        assert!(lines.iter().any(|l| l.starts_with("| talking (W, 1) | 0 / 0 / 1 / 0 | 0.800 | 0.500 |")), "{lines:?}");
     }
 }

@@ -17,6 +17,7 @@
 //! visits the very states `hri-sim test-set` records for the same scene and
 //! seed ([`crate::place::hidden`] steps the world as the environment does).
 
+pub mod cases;
 pub mod ceilings;
 pub mod forks;
 pub mod lone;
@@ -26,7 +27,7 @@ pub mod table;
 pub mod targets;
 pub mod waits;
 
-use crate::place::hidden::HiddenSim;
+use crate::place::hidden::{HiddenOutcome, HiddenSim};
 use crate::place::SceneConfig;
 use crate::policy::{Policy, RandomPolicy};
 use ceilings::{EyeContactAfterLabel, LabelPredictability, Predictability};
@@ -104,21 +105,59 @@ pub fn objectives_to_print() -> Vec<(String, RewardMode)> {
     out
 }
 
+/// A random-policy run of the hidden world, stepped as the environment of
+/// the same scene and seed steps it (an episode ends, the next begins), so
+/// that whatever visits its states visits the ones a recording of that
+/// seed holds.
+pub struct RandomRun {
+    sim: HiddenSim,
+    policy: RandomPolicy,
+    steps: usize,
+    done: usize,
+}
+
+impl RandomRun {
+    pub fn new(config: &SceneConfig, seed: u64, steps: usize) -> RandomRun {
+        let mut sim = HiddenSim::new(config.clone(), seed);
+        sim.reset();
+        RandomRun { sim, policy: RandomPolicy::new(seed), steps, done: 0 }
+    }
+
+    /// The random policy's action in the current state; None once `steps` were taken.
+    pub fn next_action(&mut self) -> Option<Action> {
+        (self.done < self.steps)
+            .then(|| self.policy.choose(&State::blank(0)).expect("a random policy does not fail").action)
+    }
+
+    /// The hidden world at the current state, with its frames.
+    pub fn sim(&self) -> &HiddenSim {
+        &self.sim
+    }
+
+    /// Executes `action`; a terminal step starts the next episode unless the run is over.
+    pub fn step(&mut self, action: Action) -> HiddenOutcome {
+        let outcome = self.sim.step(action);
+        self.done += 1;
+        if outcome.terminal && self.done < self.steps {
+            self.sim.reset();
+        }
+        outcome
+    }
+}
+
 /// Forks every state of a random-policy run of `config` (nothing rendered).
 pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateForks> {
-    let mut sim = HiddenSim::new(config.clone(), settings.seed);
-    let mut policy = RandomPolicy::new(settings.seed);
-    let no_frames = State::blank(0);
+    let mut run = RandomRun::new(config, settings.seed, settings.steps);
     let mut out = Vec::with_capacity(settings.steps);
-    sim.reset();
-    for i in 0..settings.steps {
+    while let Some(action) = run.next_action() {
+        let i = out.len();
+        let sim = run.sim();
         let label = sim.label();
-        let action = policy.choose(&no_frames).expect("a random policy does not fail").action;
         let world = sim.world().clone();
         // What the state's own frames show, before the step draws the next.
         let w_case = if label == Action::Wait { wait_case(sim.frames()) } else { None };
         let lone = lone_case(sim.frames());
-        let outcome = sim.step(action);
+        let outcome = run.step(action);
         let state_seed = settings.seed.wrapping_mul(0x1000_0000_01b3) ^ i as u64;
         let mut forks = StateForks::measure(&world, Some(label), action, outcome.events, settings.forks, state_seed);
         match label {
@@ -128,9 +167,6 @@ pub fn fork_scene(config: &SceneConfig, settings: &OracleSettings) -> Vec<StateF
         }
         forks.lone_case = lone;
         out.push(forks);
-        if outcome.terminal && i + 1 < settings.steps {
-            sim.reset();
-        }
     }
     out
 }
