@@ -9,7 +9,7 @@
 use super::lone::{lone_case, LoneCase};
 use super::waits::{wait_case, WaitRow};
 use super::RandomRun;
-use crate::place::evaluator::Busy;
+use crate::place::evaluator::{counts_for_label, Busy};
 use crate::place::SceneConfig;
 use hri_common::Action;
 use serde::{Deserialize, Serialize};
@@ -20,10 +20,19 @@ pub enum StateCase {
     /// Exactly one person counts, standing beyond the near zone.
     Lone(LoneCase),
     /// Labelled W with more than one person in view, or nobody, or a walker:
-    /// what keeps those in view busy (the [`WaitRow`] kinds; empty: nobody).
-    Waiting(Vec<Busy>),
-    /// Any other state, by its label.
-    Other(Action),
+    /// what keeps those in view busy (the [`WaitRow`] kinds; empty: nobody),
+    /// and whether any of them walks.
+    Waiting(Vec<Busy>, Walking),
+    /// Any other state, by its label, and whether anyone who counts walks.
+    Other(Action, Walking),
+}
+
+/// Whether anyone who counts for a state's label walks (legs in a stride):
+/// a walker's situation is drawn in motion, a standing one's in a pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Walking {
+    Nobody,
+    Someone,
 }
 
 impl StateCase {
@@ -32,9 +41,15 @@ impl StateCase {
         if let Some(lone) = lone_case(frames) {
             return StateCase::Lone(lone);
         }
+        let walking = match frames.last() {
+            Some(last) if last.people.iter().any(|p| counts_for_label(last, p) && p.stride.is_some()) => {
+                Walking::Someone
+            }
+            _ => Walking::Nobody,
+        };
         match (label, wait_case(frames)) {
-            (Action::Wait, Some(kinds)) => StateCase::Waiting(kinds),
-            _ => StateCase::Other(label),
+            (Action::Wait, Some(kinds)) => StateCase::Waiting(kinds, walking),
+            _ => StateCase::Other(label, walking),
         }
     }
 
@@ -42,8 +57,8 @@ impl StateCase {
     pub fn label(&self) -> Action {
         match self {
             StateCase::Lone(c) => c.label(),
-            StateCase::Waiting(_) => Action::Wait,
-            StateCase::Other(a) => *a,
+            StateCase::Waiting(..) => Action::Wait,
+            StateCase::Other(a, _) => *a,
         }
     }
 
@@ -51,10 +66,19 @@ impl StateCase {
     pub fn name(&self) -> String {
         match self {
             StateCase::Lone(c) => format!("one person standing at 1.5-6 m: {}", c.name()),
-            StateCase::Waiting(kinds) => {
-                format!("W, {}", WaitRow { kinds: kinds.clone(), states: 0 }.name())
+            StateCase::Waiting(kinds, walking) => {
+                format!("W, {}{}", WaitRow { kinds: kinds.clone(), states: 0 }.name(), walking.suffix())
             }
-            StateCase::Other(a) => format!("any other {} state", a.short_name()),
+            StateCase::Other(a, walking) => format!("any other {} state{}", a.short_name(), walking.suffix()),
+        }
+    }
+}
+
+impl Walking {
+    fn suffix(self) -> &'static str {
+        match self {
+            Walking::Nobody => "",
+            Walking::Someone => ", someone walking",
         }
     }
 }
@@ -96,10 +120,14 @@ mod tests {
         };
         assert_eq!(case(vec![free]), StateCase::Lone(LoneCase::Free));
         assert_eq!(case(vec![phone]), StateCase::Lone(LoneCase::Busy(Busy::Phone)));
-        assert_eq!(case(vec![phone, talker]), StateCase::Waiting(vec![Busy::Phone, Busy::Talking]));
-        assert_eq!(case(vec![]), StateCase::Waiting(vec![]));
-        assert_eq!(case(vec![free, phone]), StateCase::Other(Action::WaveHand));
-        assert_eq!(StateCase::Waiting(vec![]).name(), "W, nobody in view");
+        assert_eq!(case(vec![phone, talker]), StateCase::Waiting(vec![Busy::Phone, Busy::Talking], Walking::Nobody));
+        assert_eq!(case(vec![]), StateCase::Waiting(vec![], Walking::Nobody));
+        assert_eq!(case(vec![free, phone]), StateCase::Other(Action::WaveHand, Walking::Nobody));
+        let walker = crate::place::person::PersonPose { stride: Some(1.0), ..free };
+        let case_of_walker = case(vec![walker]);
+        assert_eq!(case_of_walker, StateCase::Other(Action::WaveHand, Walking::Someone));
+        assert_eq!(case_of_walker.name(), "any other H state, someone walking");
+        assert_eq!(StateCase::Waiting(vec![], Walking::Nobody).name(), "W, nobody in view");
         assert_eq!(StateCase::Lone(LoneCase::Busy(Busy::Talking)).name(), "one person standing at 1.5-6 m: talking");
     }
 
