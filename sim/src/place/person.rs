@@ -76,6 +76,8 @@ pub struct PersonPose {
     pub hand_out: bool,
     /// Talking this second (the mouth open, in profile to the party).
     pub speaking: bool,
+    /// Sitting at a table at their spot ([`Person::seated`]).
+    pub seated: bool,
     pub activity: Activity,
     pub intent: Intent,
     pub look: Appearance,
@@ -88,6 +90,8 @@ pub trait Placed {
     /// Position on the floor, metres: x across (robot at 0, + to its right), y ahead.
     fn floor(&self) -> (f32, f32);
     fn look(&self) -> &Appearance;
+    /// Sitting at a table ([`Person::seated`]): the head is lower.
+    fn seated(&self) -> bool;
 
     /// Distance from the robot on the floor, metres.
     fn distance(&self) -> f32 {
@@ -103,8 +107,25 @@ pub trait Placed {
 
     /// Height of the centre of the face, metres.
     fn face_height(&self) -> f32 {
-        self.look().height - FACE_BELOW_TOP_M
+        let h = self.look().height;
+        h - FACE_BELOW_TOP_M - if self.seated() { seated_drop(h) } else { 0.0 }
     }
+}
+
+/// Where on a person's body a part sits standing (heights as fractions of body height).
+pub const HIP: f32 = 0.48;
+pub const SHOULDER: f32 = 0.82;
+
+/// The height of a seat, metres: a seated person's hips are here.
+pub const SEAT_HEIGHT_M: f32 = 0.45;
+
+/// The height of the table a seated person sits at, metres.
+pub const TABLE_HEIGHT_M: f32 = 0.75;
+
+/// How much lower a person of `height` carries hips, torso and head seated
+/// than standing: the hips come down from [`HIP`] of their height to the seat.
+pub fn seated_drop(height: f32) -> f32 {
+    (HIP * height - SEAT_HEIGHT_M).max(0.0)
 }
 
 impl Placed for PersonPose {
@@ -115,6 +136,10 @@ impl Placed for PersonPose {
     fn look(&self) -> &Appearance {
         &self.look
     }
+
+    fn seated(&self) -> bool {
+        self.seated
+    }
 }
 
 impl Placed for Person {
@@ -124,6 +149,10 @@ impl Placed for Person {
 
     fn look(&self) -> &Appearance {
         &self.look
+    }
+
+    fn seated(&self) -> bool {
+        Person::seated(self)
     }
 }
 
@@ -225,6 +254,20 @@ impl Person {
         }
     }
 
+    /// Sitting down at their spot: a party that stops to talk and someone
+    /// who stops to use the phone sit at a table there (the cafeteria's
+    /// tables, the common room's sofas, the reception's waiting seats); a
+    /// person who stops with nothing to do stands, looking around, and so
+    /// does someone taking pictures. Whoever gets up (to come over, to go,
+    /// or because the phone is put away) stands at once. A stylisation: the
+    /// paper's evaluators saw a conversation or a phone in the whole person;
+    /// at 198x198 a profile, a mouth or a handset is a few pixels that the
+    /// paper's net does not read (docs/simulator.md), a seated body behind a
+    /// table is most of the person.
+    pub fn seated(&self) -> bool {
+        self.intent == Intent::Lingering && self.arrived && matches!(self.activity, Activity::Talking | Activity::Phone)
+    }
+
     /// Where the face points this second.
     pub fn facing(&self) -> Facing {
         if self.activity == Activity::Camera {
@@ -259,6 +302,7 @@ impl Person {
             stride: self.walking().then_some(self.stride_phase),
             hand_out: self.hand_ticks > 0,
             speaking: self.speaking && self.activity == Activity::Talking && self.facing() == Facing::Side,
+            seated: self.seated(),
             activity: self.activity,
             intent: self.intent,
             look: self.look,

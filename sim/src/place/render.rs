@@ -9,7 +9,7 @@
 
 use super::background::{centimetres, depth_code, Panorama, DEPTH_NEAR_M};
 use super::camera::{Camera, HeadPose};
-use super::person::{Activity, Facing, PersonPose, Placed};
+use super::person::{seated_drop, Activity, Facing, PersonPose, Placed, HIP, SHOULDER, TABLE_HEIGHT_M};
 use super::response::OFFERED_HAND_HEIGHT_M;
 use super::scene_config::{SceneConfig, SensorConfig};
 use rand::{Rng, SeedableRng};
@@ -41,6 +41,17 @@ pub const SMILE_SHADE: u8 = 40;
 pub const MOUTH_SHADE: u8 = 60;
 /// Darkest hair and clothes (so the eyes stay the darkest thing on a person).
 pub const MIN_HAIR_SHADE: u8 = 45;
+/// A seated person's table (person.rs, `Person::seated`): a dark front
+/// under a lit top edge, the two ends of the gray scale around the floor's
+/// and the walls' shades, so that the table reads as furniture in front of
+/// a person at any of the places' lightings.
+pub const TABLE_SHADE: u8 = 55;
+pub const TABLE_TOP_SHADE: u8 = 200;
+/// The table's top edge as seen from the robot's height, metres.
+const TABLE_TOP_M: f32 = 0.05;
+/// Half the table's width, and how much nearer the robot its front is than the sitter, metres.
+const TABLE_HALF_WIDTH_M: f32 = 0.45;
+const TABLE_NEARER_M: f32 = 0.35;
 
 const NOISE_TABLE: usize = 1 << 17;
 const NOISE_OFFSET: usize = 64;
@@ -73,10 +84,6 @@ pub struct Renderer {
     /// Depth noise grows with distance: code + this is proportional to metres.
     code_offset: f32,
 }
-
-/// Where on a person's body a part sits (heights as fractions of body height).
-const HIP: f32 = 0.48;
-const SHOULDER: f32 = 0.82;
 
 impl Renderer {
     /// A renderer for `config`'s room at `frame_size`; `seed` drives the sensor noise.
@@ -152,22 +159,25 @@ impl Renderer {
         let mut canvas = Canvas { n: self.camera.frame_size, gray, dist };
         let h = p.look.height;
         let row = |z: f32| feet.v - (z * s);
+        // Seated, hips, torso and head come down to the seat; the table hides the legs.
+        let drop = if p.seated { seated_drop(h) } else { 0.0 };
+        let body = |z: f32| row(z - drop);
         let (u, clothes) = (feet.u, p.look.clothes);
         let limb = clothes.saturating_sub(18).max(MIN_HAIR_SHADE);
         // Legs: apart in a stride while walking.
         let spread = p.stride.map_or(0.07, |ph| 0.05 + 0.07 * ph.sin().abs());
-        for side in [-1.0, 1.0] {
+        for side in [-1.0, 1.0].into_iter().filter(|_| !p.seated) {
             let x = u + side * spread * s;
             canvas.rect(x - 0.065 * s, row(HIP * h), x + 0.065 * s, feet.v, limb, q_body);
         }
         // Torso and arms.
-        canvas.rect(u - 0.2 * s, row(SHOULDER * h - 0.04), u + 0.2 * s, row(HIP * h) + 1.0, clothes, q_body);
-        canvas.ellipse(u, row(SHOULDER * h - 0.04), 0.2 * s, 0.05 * s, clothes, q_body);
+        canvas.rect(u - 0.2 * s, body(SHOULDER * h - 0.04), u + 0.2 * s, body(HIP * h) + 1.0, clothes, q_body);
+        canvas.ellipse(u, body(SHOULDER * h - 0.04), 0.2 * s, 0.05 * s, clothes, q_body);
         for side in [-1.0, 1.0] {
             let x = u + side * 0.25 * s;
-            canvas.rect(x - 0.05 * s, row(SHOULDER * h - 0.03), x + 0.05 * s, row(HIP * h + 0.02), limb, q_body);
+            canvas.rect(x - 0.05 * s, body(SHOULDER * h - 0.03), x + 0.05 * s, body(HIP * h + 0.02), limb, q_body);
         }
-        canvas.rect(u - 0.04 * s, row(h - 0.2), u + 0.04 * s, row(SHOULDER * h) + 1.0, p.look.skin, q_body);
+        canvas.rect(u - 0.04 * s, body(h - 0.2), u + 0.04 * s, body(SHOULDER * h) + 1.0, p.look.skin, q_body);
         let Some(hl) = self.head_layout(head, p) else { return };
         let (hu, hv, rx, ry) = (hl.u, hl.v, hl.rx, hl.ry);
         let (skin, hair) = (p.look.skin, p.look.hair.max(MIN_HAIR_SHADE));
@@ -228,7 +238,7 @@ impl Renderer {
         // What the hands hold, in front of the body.
         match p.activity {
             Activity::Phone => {
-                let v = row(h - 0.45);
+                let v = body(h - 0.45);
                 canvas.rect(u - 0.05 * s, v - 0.04 * s, u + 0.05 * s, v + 0.05 * s, 25, q_hand);
                 canvas.rect(u - 0.035 * s, v - 0.03 * s, u + 0.035 * s, v + 0.035 * s, 200, q_hand);
             }
@@ -244,6 +254,15 @@ impl Renderer {
             let v = row(OFFERED_HAND_HEIGHT_M);
             canvas.rect(u - 0.25 * s, v - 0.05 * s, u + 0.05 * s, v + 0.05 * s, limb, q_hand);
             canvas.ellipse(u + 0.08 * s, v, 0.05 * s, 0.05 * s, p.look.skin, q_hand);
+        }
+        if p.seated {
+            // The table in front of the sitter, nearer than they are: its
+            // top's edge catches the light, its front hides them from the
+            // waist down.
+            let q_table = centimetres((d - TABLE_NEARER_M).max(0.25));
+            let (l, r) = (u - TABLE_HALF_WIDTH_M * s, u + TABLE_HALF_WIDTH_M * s);
+            canvas.rect(l, row(TABLE_HEIGHT_M), r, feet.v, TABLE_SHADE, q_table);
+            canvas.rect(l, row(TABLE_HEIGHT_M), r, row(TABLE_HEIGHT_M - TABLE_TOP_M), TABLE_TOP_SHADE, q_table);
         }
     }
 
@@ -355,7 +374,7 @@ impl Canvas<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::place::person::Intent;
+    use crate::place::person::{Intent, SEAT_HEIGHT_M as SEAT_HEIGHT};
     use crate::place::world::{HeadGoal, World};
 
     /// A preset without noise, flicker or drift, and nobody arriving: pixels are exact.
@@ -388,6 +407,49 @@ mod tests {
     /// Pixels where a frame differs from the empty room: the person.
     fn person_pixels(frame: &(Vec<u8>, Vec<u8>), empty: &(Vec<u8>, Vec<u8>)) -> Vec<usize> {
         (0..frame.0.len()).filter(|&i| frame.0[i] != empty.0[i] || frame.1[i] != empty.1[i]).collect()
+    }
+
+    /// A seated person (a talker at their party's table): the head and
+    /// torso lower by the seated drop, the table's lit edge and dark front
+    /// across the whole width of a sitter, nearer than they are; most of the
+    /// person's pixels change against the same person standing.
+    #[test]
+    fn a_seated_person_sits_lower_behind_a_lit_table() {
+        let config = quiet_config();
+        let mut world = World::new(config.clone(), 1);
+        let mut r = Renderer::new(&config, 198, 1);
+        let empty = render(&mut r, vec![]);
+        let mut talker = world.new_person(0.3, 4.0, Intent::Lingering, Activity::Talking);
+        talker.arrived = true;
+        talker.look.height = 1.75;
+        let seated = talker.pose();
+        assert!(seated.seated, "a talker at their spot sits");
+        let standing = PersonPose { seated: false, ..seated };
+        let (sit, stand) = (render(&mut r, vec![seated]), render(&mut r, vec![standing]));
+        let rows = |f: &(Vec<u8>, Vec<u8>)| -> (usize, usize) {
+            let px = person_pixels(f, &empty);
+            (px.iter().map(|i| i / 198).min().unwrap(), px.iter().map(|i| i / 198).max().unwrap())
+        };
+        let at = r.camera().project(HeadPose::default(), 0.3, 4.0, 0.0).unwrap();
+        let (u, scale, feet) = (at.u, at.scale, at.v);
+        let drop_px = seated_drop(1.75) * scale;
+        let ((sit_top, sit_bottom), (stand_top, _)) = (rows(&sit), rows(&stand));
+        assert!(((sit_top - stand_top) as f32 - drop_px).abs() <= 2.0, "{sit_top} {stand_top} {drop_px}");
+        assert!((sit_bottom as f32 - feet).abs() <= 1.5, "the table stands on the floor");
+        // The table: its lit edge and its front span the sitter's shoulders and more.
+        let edge = (feet - (TABLE_HEIGHT_M - 0.02) * scale).round() as usize;
+        let front = (feet - 0.4 * scale).round() as usize;
+        let across = ((u - 0.4 * scale).round() as usize)..((u + 0.4 * scale).round() as usize);
+        assert!(across.len() >= 30, "{across:?}");
+        assert!(across.clone().all(|x| sit.0[edge * 198 + x] == TABLE_TOP_SHADE), "the lit edge at row {edge}");
+        assert!(across.clone().all(|x| sit.0[front * 198 + x] == TABLE_SHADE), "the front at row {front}");
+        // Nearer than the sitter in depth.
+        let torso = (feet - (SEAT_HEIGHT + 0.4) * scale).round() as usize * 198 + u.round() as usize;
+        assert!(sit.1[front * 198 + u.round() as usize] < sit.1[torso], "the table reads nearer");
+        // Most of what the camera sees of the person changes.
+        let stand_px = person_pixels(&stand, &empty);
+        let changed = stand_px.iter().filter(|&&i| sit.0[i] != stand.0[i]).count();
+        assert!(changed * 10 >= stand_px.len() * 6, "{changed} of {}", stand_px.len());
     }
 
     #[test]

@@ -689,6 +689,36 @@ mod tests {
         id
     }
 
+    /// Who sits at their spot: a party talking and someone on the phone, once
+    /// there; not a free person or a photographer, nor anyone on the way,
+    /// going or coming over, nor someone who put the phone away. Seated,
+    /// the face is lower by the seated drop, in the frames' poses too.
+    #[test]
+    fn a_party_and_a_phone_sit_at_their_spot_and_get_up_to_go() {
+        use super::super::person::{seated_drop, PersonPose, Placed};
+        let mut w = quiet_world(3);
+        let mut at_spot = |activity| {
+            let mut p = w.new_person(1.0, 3.0, Intent::Lingering, activity);
+            p.arrived = true;
+            p
+        };
+        let sits: Vec<bool> =
+            [Activity::Talking, Activity::Phone, Activity::Free, Activity::Camera].map(|a| at_spot(a).seated()).into();
+        assert_eq!(sits, [true, true, false, false]);
+        let talker = at_spot(Activity::Talking);
+        let pose = talker.pose();
+        assert!(pose.seated);
+        let standing_face = PersonPose { seated: false, ..pose }.face_height();
+        assert!((standing_face - pose.face_height() - seated_drop(talker.look.height)).abs() < 1e-6);
+        assert!((pose.face_height() - talker.face_height()).abs() < 1e-6);
+        for intent in [Intent::Leaving, Intent::Approaching, Intent::Passing] {
+            assert!(!Person { intent, ..talker.clone() }.seated(), "{intent:?}");
+        }
+        assert!(!Person { arrived: false, ..talker.clone() }.seated(), "on the way to the spot");
+        let phone = at_spot(Activity::Phone);
+        assert!(!Person { activity: Activity::Free, ..phone }.seated(), "the phone put away");
+    }
+
     #[test]
     fn people_respond_less_to_the_same_action_again_and_again() {
         // Over many seeded worlds: how often the visitor attends to the 1st and
