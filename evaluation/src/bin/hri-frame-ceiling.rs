@@ -64,6 +64,11 @@ struct Cli {
     /// --test-steps random-policy steps each.
     #[arg(long, default_value_t = 0)]
     drawn_places: usize,
+    /// Initialises the net and shuffles its minibatches; the steps it
+    /// trains and is scored on stay the data seed's whatever this is, so a
+    /// second value measures how far a figure moves from run to run.
+    #[arg(long, default_value_t = CeilingSettings::default().seed)]
+    seed: u64,
     /// Tensor library: candle or tch (a build with `--features tch`).
     #[arg(long, default_value = "candle")]
     backend: String,
@@ -106,6 +111,7 @@ fn run(cli: Cli) -> Result<()> {
         target: cli.target,
         reader: cli.reader,
         drawn_places: cli.drawn_places,
+        seed: cli.seed,
         ..CeilingSettings::default()
     };
     settings.adam.lr = cli.lr;
