@@ -7,7 +7,7 @@
 //! ROC area by label says only how much it reads.
 
 use super::lone::{lone_case, LoneCase};
-use super::waits::{wait_case, WaitRow};
+use super::waits::{kinds_name, wait_case};
 use super::RandomRun;
 use crate::place::evaluator::{counts_for_label, Busy};
 use crate::place::SceneConfig;
@@ -20,7 +20,7 @@ pub enum StateCase {
     /// Exactly one person counts, standing beyond the near zone.
     Lone(LoneCase),
     /// Labelled W with more than one person in view, or nobody, or a walker:
-    /// what keeps those in view busy (the [`WaitRow`] kinds; empty: nobody),
+    /// what keeps those in view busy (the kinds of [`wait_case`]; empty: nobody),
     /// and whether any of them walks.
     Waiting(Vec<Busy>, Walking),
     /// Any other state, by its label, and whether anyone who counts walks.
@@ -67,7 +67,7 @@ impl StateCase {
         match self {
             StateCase::Lone(c) => format!("one person standing at 1.5-6 m: {}", c.name()),
             StateCase::Waiting(kinds, walking) => {
-                format!("W, {}{}", WaitRow { kinds: kinds.clone(), states: 0 }.name(), walking.suffix())
+                format!("W, {}{}", kinds_name(kinds), walking.suffix())
             }
             StateCase::Other(a, walking) => format!("any other {} state{}", a.short_name(), walking.suffix()),
         }

@@ -33,11 +33,16 @@ pub struct WaitRow {
 
 impl WaitRow {
     pub fn name(&self) -> String {
-        if self.kinds.is_empty() {
-            return "nobody in view".into();
-        }
-        self.kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(" + ")
+        kinds_name(&self.kinds)
     }
+}
+
+/// What a reader sees of a W state's kinds of busy people ([`wait_case`]).
+pub fn kinds_name(kinds: &[Busy]) -> String {
+    if kinds.is_empty() {
+        return "nobody in view".into();
+    }
+    kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(" + ")
 }
 
 /// The W-labelled states of a run, split by what the people in view do

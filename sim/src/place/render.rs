@@ -166,9 +166,11 @@ impl Renderer {
         let limb = clothes.saturating_sub(18).max(MIN_HAIR_SHADE);
         // Legs: apart in a stride while walking.
         let spread = p.stride.map_or(0.07, |ph| 0.05 + 0.07 * ph.sin().abs());
-        for side in [-1.0, 1.0].into_iter().filter(|_| !p.seated) {
-            let x = u + side * spread * s;
-            canvas.rect(x - 0.065 * s, row(HIP * h), x + 0.065 * s, feet.v, limb, q_body);
+        if !p.seated {
+            for side in [-1.0, 1.0] {
+                let x = u + side * spread * s;
+                canvas.rect(x - 0.065 * s, row(HIP * h), x + 0.065 * s, feet.v, limb, q_body);
+            }
         }
         // Torso and arms.
         canvas.rect(u - 0.2 * s, body(SHOULDER * h - 0.04), u + 0.2 * s, body(HIP * h) + 1.0, clothes, q_body);
